@@ -1,0 +1,123 @@
+#include "cell_grid.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "shift_table.hpp"
+
+namespace dstmd {
+
+namespace {
+int floor_div(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+}  // namespace
+
+bool CellGrid::fits(const LeesEdwardsBox& box, double max_cutoff) {
+  return std::floor(box.lx() / max_cutoff) >= 4 && std::floor(box.ly() / max_cutoff) >= 3;
+}
+
+int CellGrid::cell_of(double x, double y) const {
+  int cx = static_cast<int>(x / wx_);
+  int cy = static_cast<int>(y / wy_);
+  if (cx >= nx_) cx = nx_ - 1;  // x just below Lx can round up
+  if (cy >= ny_) cy = ny_ - 1;
+  return cy * nx_ + cx;
+}
+
+void CellGrid::bin(const double* x, const double* y, std::size_t n, const LeesEdwardsBox& box,
+                   double max_cutoff) {
+  if (!fits(box, max_cutoff))
+    throw std::invalid_argument("box too small for a cell grid of width " +
+                                std::to_string(max_cutoff));
+  box_ = box;
+  nx_ = static_cast<int>(std::floor(box.lx() / max_cutoff));
+  ny_ = static_cast<int>(std::floor(box.ly() / max_cutoff));
+  wx_ = box.lx() / nx_;
+  wy_ = box.ly() / ny_;
+  const std::size_t ncell = static_cast<std::size_t>(nx_) * ny_;
+  start_.assign(ncell + 1, 0);
+  std::vector<std::uint32_t> cell(n);
+  for (std::size_t p = 0; p < n; ++p) {
+    if (!(x[p] >= 0.0 && x[p] < box.lx() && y[p] >= 0.0 && y[p] < box.ly()))
+      throw std::logic_error("CellGrid::bin: particle " + std::to_string(p) +
+                             " outside the primary cell");
+    cell[p] = static_cast<std::uint32_t>(cell_of(x[p], y[p]));
+    ++start_[cell[p] + 1];
+  }
+  for (std::size_t c = 0; c < ncell; ++c) start_[c + 1] += start_[c];
+  order_.assign(n, 0);
+  std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
+  for (std::size_t p = 0; p < n; ++p) order_[fill[cell[p]]++] = static_cast<std::uint32_t>(p);
+}
+
+void CellGrid::candidate_pairs(const double* x, const double* y, const double* radius,
+                               double offset, double skin,
+                               std::vector<CandidatePair>& out) const {
+  out.clear();
+  const double lx = box_.lx(), ly = box_.ly();
+  // Offset in units of columns: the image of bottom-row column c lies over columns
+  // c + a (+ a fraction). See the header for the 4-column stencil.
+  const int a = static_cast<int>(std::floor(offset / wx_));
+  auto scan = [&](std::uint32_t pi, int cell_j, std::size_t first_j, int kx, int ky) {
+    const double sx = kx * lx + ky * offset, sy = ky * ly;
+    const double xi = x[pi], yi = y[pi], ri = radius[pi];
+    for (std::size_t q = first_j; q < start_[cell_j + 1]; ++q) {
+      const std::uint32_t pj = order_[q];
+      const double dx = xi - (x[pj] + sx), dy = yi - (y[pj] + sy);
+      const double cut = ri + radius[pj] + skin;
+      if (dx * dx + dy * dy < cut * cut)
+        out.push_back({static_cast<std::int32_t>(pi), static_cast<std::int32_t>(pj),
+                       shift_index(kx, ky)});
+    }
+  };
+  for (int cy = 0; cy < ny_; ++cy) {
+    for (int cx = 0; cx < nx_; ++cx) {
+      const int c = cy * nx_ + cx;
+      for (std::size_t q = start_[c]; q < start_[c + 1]; ++q) {
+        const std::uint32_t pi = order_[q];
+        scan(pi, c, q + 1, 0, 0);  // same cell, later particles only
+        {                          // right neighbour in the same row
+          const int ux = cx + 1, kx = floor_div(ux, nx_);
+          scan(pi, cy * nx_ + (ux - kx * nx_), start_[cy * nx_ + (ux - kx * nx_)], kx, 0);
+        }
+        if (cy + 1 < ny_) {
+          for (int dxc = -1; dxc <= 1; ++dxc) {
+            const int ux = cx + dxc, kx = floor_div(ux, nx_);
+            const int cj = (cy + 1) * nx_ + (ux - kx * nx_);
+            scan(pi, cj, start_[cj], kx, 0);
+          }
+        } else {
+          // Top row: the row above is the bottom row's image, shifted by the offset.
+          for (int ux = cx - a - 2; ux <= cx - a + 1; ++ux) {
+            const int kx = floor_div(ux, nx_);
+            const int cj = ux - kx * nx_;
+            scan(pi, cj, start_[cj], kx, 1);
+          }
+        }
+      }
+    }
+  }
+}
+
+void brute_force_pairs(const double* x, const double* y, const double* radius, std::size_t n,
+                       const LeesEdwardsBox& box, double offset, double skin,
+                       std::vector<CandidatePair>& out) {
+  out.clear();
+  const double lx = box.lx(), ly = box.ly();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const double cut = radius[i] + radius[j] + skin;
+      for (int ky = -1; ky <= 1; ++ky) {
+        for (int kx = -2; kx <= 2; ++kx) {
+          const double dx = x[i] - (x[j] + (kx * lx + ky * offset));
+          const double dy = y[i] - (y[j] + ky * ly);
+          if (dx * dx + dy * dy < cut * cut)
+            out.push_back({static_cast<std::int32_t>(i), static_cast<std::int32_t>(j),
+                           shift_index(kx, ky)});
+        }
+      }
+    }
+  }
+}
+
+}  // namespace dstmd

@@ -1,0 +1,34 @@
+// Versioned binary checkpoint: everything needed to continue a run bit for bit.
+//
+// Content: magic "DSTMDCKP", format version, the profile text, the box (Lx, Ly, rate, dt,
+// origin offset and step), the engine settings, the full Simulation::Snapshot (particles
+// with forces, Verlet list with tangential history and incident order, neighbour build
+// state, step, crossing count), and a trailing FNV-1a checksum of all preceding bytes.
+// Written to `path.tmp` and renamed, so a crash never leaves a half-written checkpoint.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "simulation.hpp"
+
+namespace dstmd {
+
+inline constexpr std::uint32_t kCheckpointVersion = 1;
+
+struct CheckpointContent {
+  std::string profile_text;
+  LeesEdwardsBox box;
+  EngineSettings settings;
+  Simulation::Snapshot snapshot;
+};
+
+void write_checkpoint(const std::string& path, const Simulation& sim,
+                      const std::string& profile_text);
+/// Throws InputError naming the file on a wrong magic, unknown version, truncation or
+/// checksum mismatch.
+CheckpointContent read_checkpoint(const std::string& path);
+/// A Simulation in exactly the checkpointed state.
+Simulation restore_simulation(CheckpointContent content);
+
+}  // namespace dstmd

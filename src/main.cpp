@@ -1,0 +1,2 @@
+#include <cstdio>
+int main() { std::puts("dstmd: command-line driver under construction"); return 1; }

@@ -1,0 +1,133 @@
+#include "neighbour_search.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace dstmd {
+
+std::int64_t wrap_into_primary_cell(Particles& p, const LeesEdwardsBox& box, double offset) {
+  const double lx = box.lx(), ly = box.ly(), vb = box.boundary_velocity();
+  std::int64_t crossings = 0;
+  for (std::size_t a = 0; a < p.size(); ++a) {
+    // A particle may be up to a skin outside; loops handle any distance.
+    while (p.y[a] >= ly) {
+      p.y[a] -= ly;
+      p.x[a] -= offset;
+      p.vx[a] -= vb;
+      ++crossings;
+    }
+    while (p.y[a] < 0.0) {
+      p.y[a] += ly;
+      p.x[a] += offset;
+      p.vx[a] += vb;
+      ++crossings;
+    }
+    if (p.y[a] >= ly) p.y[a] = 0.0;  // y = -tiny + ly rounded to ly
+    p.x[a] = std::fmod(p.x[a], lx);
+    if (p.x[a] < 0.0) p.x[a] += lx;
+    if (p.x[a] >= lx) p.x[a] = 0.0;
+  }
+  return crossings;
+}
+
+std::int64_t NeighbourSearch::rebuild(Particles& p, const LeesEdwardsBox& box,
+                                      std::int64_t geometry_step, VerletList& list) {
+  const std::size_t n = p.size();
+  // 1. Save the non-zero histories of the old list by particle id (indices may change).
+  std::size_t nonzero = 0;
+  for (std::size_t c = 0; c < list.size(); ++c)
+    nonzero += (list.history_x[c] != 0.0 || list.history_y[c] != 0.0);
+  history_map_.clear_and_reserve(nonzero);
+  for (std::size_t c = 0; c < list.size(); ++c)
+    if (list.history_x[c] != 0.0 || list.history_y[c] != 0.0)
+      history_map_.insert(p.id[list.i[c]], p.id[list.j[c]],
+                          {list.history_x[c], list.history_y[c]});
+
+  // 2. Wrap with the offset of this geometry, 3. bin (and re-sort if due).
+  const double offset = box.offset(geometry_step);
+  const std::int64_t crossings = wrap_into_primary_cell(p, box, offset);
+  state_.max_radius = 0.0;
+  for (std::size_t a = 0; a < n; ++a) state_.max_radius = std::max(state_.max_radius, p.radius[a]);
+  const double max_cutoff = 2.0 * state_.max_radius + settings_.skin;
+  const bool use_grid = CellGrid::fits(box, max_cutoff);
+  if (use_grid) {
+    grid_.bin(p.x.data(), p.y.data(), n, box, max_cutoff);
+    if (settings_.sort_every > 0 && state_.builds % settings_.sort_every == 0) {
+      p.permute(grid_.cell_order());
+      grid_.bin(p.x.data(), p.y.data(), n, box, max_cutoff);
+    }
+    grid_.candidate_pairs(p.x.data(), p.y.data(), p.radius.data(), offset, settings_.skin,
+                          candidates_);
+  } else {
+    brute_force_pairs(p.x.data(), p.y.data(), p.radius.data(), n, box, offset, settings_.skin,
+                      candidates_);
+  }
+
+  // 4. Dense list with the migrated history.
+  list.resize(candidates_.size());
+  for (std::size_t c = 0; c < candidates_.size(); ++c) {
+    list.i[c] = candidates_[c].i;
+    list.j[c] = candidates_[c].j;
+    list.shift[c] = candidates_[c].shift;
+    const HistoryVector h = history_map_.find(p.id[list.i[c]], p.id[list.j[c]]);
+    list.history_x[c] = h.x;
+    list.history_y[c] = h.y;
+  }
+
+  // 5. Incident pairs per particle, ordered by partner id (then shift).
+  list.incident_start.assign(n + 1, 0);
+  for (std::size_t c = 0; c < list.size(); ++c) {
+    ++list.incident_start[list.i[c] + 1];
+    ++list.incident_start[list.j[c] + 1];
+  }
+  for (std::size_t a = 0; a < n; ++a) list.incident_start[a + 1] += list.incident_start[a];
+  list.incident.assign(2 * list.size(), 0);
+  {
+    std::vector<std::uint32_t> fill(list.incident_start.begin(), list.incident_start.end() - 1);
+    for (std::size_t c = 0; c < list.size(); ++c) {
+      list.incident[fill[list.i[c]]++] = static_cast<std::uint32_t>(c << 1);
+      list.incident[fill[list.j[c]]++] = static_cast<std::uint32_t>((c << 1) | 1u);
+    }
+  }
+  auto partner_key = [&](std::uint32_t e) {
+    const std::size_t c = e >> 1;
+    const std::int32_t partner = (e & 1u) ? list.i[c] : list.j[c];
+    return std::pair<std::int64_t, int>(p.id[partner], list.shift[c]);
+  };
+  for (std::size_t a = 0; a < n; ++a)
+    std::sort(list.incident.begin() + list.incident_start[a],
+              list.incident.begin() + list.incident_start[a + 1],
+              [&](std::uint32_t e1, std::uint32_t e2) { return partner_key(e1) < partner_key(e2); });
+
+  // 6. Reference state for the skin criterion.
+  state_.x.assign(p.x.begin(), p.x.begin() + static_cast<std::ptrdiff_t>(n));
+  state_.y.assign(p.y.begin(), p.y.begin() + static_cast<std::ptrdiff_t>(n));
+  state_.offset = offset;
+  state_.built = true;
+  ++state_.builds;
+  return crossings;
+}
+
+bool NeighbourSearch::needs_rebuild(const Particles& p, const LeesEdwardsBox& box,
+                                    std::int64_t geometry_step) const {
+  if (!state_.built || settings_.rebuild_every_step || state_.x.size() != p.size()) return true;
+  const double gamma = (list_offset(box, geometry_step) - state_.offset) / box.ly();
+  double u1 = 0.0, u2 = 0.0;  // two largest squared non-affine displacements
+  for (std::size_t a = 0; a < p.size(); ++a) {
+    const double ux = p.x[a] - state_.x[a] - gamma * state_.y[a];
+    const double uy = p.y[a] - state_.y[a];
+    const double u = ux * ux + uy * uy;
+    if (u > u2) {
+      if (u > u1) {
+        u2 = u1;
+        u1 = u;
+      } else {
+        u2 = u;
+      }
+    }
+  }
+  const double max_cutoff = 2.0 * state_.max_radius + settings_.skin;
+  return std::sqrt(u1) + std::sqrt(u2) + std::fabs(gamma) * max_cutoff >= settings_.skin;
+}
+
+}  // namespace dstmd

@@ -1,0 +1,77 @@
+// Verlet-list maintenance: when to rebuild, and the rebuild itself (wrap into the primary
+// cell, optional re-sort, cell-grid search, history migration through the id-keyed map).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "aligned_vector.hpp"
+#include "cell_grid.hpp"
+#include "lees_edwards_box.hpp"
+#include "particles.hpp"
+#include "tangential_history_map.hpp"
+#include "verlet_list.hpp"
+
+namespace dstmd {
+
+struct NeighbourSettings {
+  double skin = 0.2;               ///< list cutoff is R_i + R_j + skin
+  bool rebuild_every_step = false;  ///< for tests: rebuild at every force evaluation
+  int sort_every = 0;              ///< re-sort particles by cell every n-th rebuild (0: never)
+};
+
+class NeighbourSearch {
+ public:
+  explicit NeighbourSearch(NeighbourSettings s = {}) : settings_(s) {}
+  const NeighbourSettings& settings() const { return settings_; }
+
+  /// Rebuild the list for the geometry of `geometry_step` (the step whose offset the next
+  /// force evaluation uses). Wraps particles into the primary cell (vx shifted by the
+  /// boundary velocity across y), re-sorts them if due, and carries the tangential history
+  /// over by particle ids. Returns the number of particles that crossed the y boundary.
+  std::int64_t rebuild(Particles& p, const LeesEdwardsBox& box, std::int64_t geometry_step,
+                       VerletList& list);
+
+  /// True if some pair not in the list may have come into contact, or the list was never
+  /// built. Skin consumption is measured relative to the affine shear flow, plus the
+  /// strain accumulated since the build times the largest cutoff (SPEC.md section 3):
+  /// |u_1| + |u_2| + gamma_acc (2 R_max + skin) >= skin, with u the non-affine
+  /// displacements of the two particles that moved most.
+  bool needs_rebuild(const Particles& p, const LeesEdwardsBox& box,
+                     std::int64_t geometry_step) const;
+
+  /// Offset for the shift table at `geometry_step`, continuous since the last build.
+  double list_offset(const LeesEdwardsBox& box, std::int64_t geometry_step) const {
+    return box.offset_near(geometry_step, state_.offset);
+  }
+
+  std::int64_t builds() const { return state_.builds; }
+  bool built() const { return state_.built; }
+  const TangentialHistoryMap& history_map() const { return history_map_; }
+  /// Forget the current list (the next needs_rebuild() is true).
+  void invalidate() { state_.built = false; }
+
+  /// The state that decides when the next rebuild happens (checkpointed).
+  struct BuildState {
+    bool built = false;
+    std::int64_t builds = 0;
+    double offset = 0.0;      ///< offset of the geometry the list was built for
+    double max_radius = 0.0;
+    aligned_vector<double> x, y;  ///< positions at the build, after wrapping
+  };
+  const BuildState& build_state() const { return state_; }
+  void set_build_state(BuildState s) { state_ = std::move(s); }
+
+ private:
+  NeighbourSettings settings_;
+  BuildState state_;
+  CellGrid grid_;
+  TangentialHistoryMap history_map_;
+  std::vector<CandidatePair> candidates_;
+};
+
+/// Wrap every particle into [0, Lx) x [0, Ly): across y the Lees–Edwards image rule
+/// (x -/+ s, vx -/+ rate Ly), then x modulo Lx. Returns the number of y crossings.
+std::int64_t wrap_into_primary_cell(Particles& p, const LeesEdwardsBox& box, double offset);
+
+}  // namespace dstmd

@@ -1,0 +1,108 @@
+// Global observables of one step (SPEC.md section 4), measured by an analysis hook inside
+// the force loop of that step plus a pass over the particles after the step.
+//
+// Usage (what the driver does at sampling steps):
+//   GlobalObservablesHook hook(sim.particles().size());
+//   sim.step(hook);
+//   GlobalObservables g = hook.finish(sim);
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "contact_sample.hpp"
+#include "simulation.hpp"
+
+namespace dstmd {
+
+/// Tensor components in the order xx, xy, yx, yy.
+struct Tensor2 {
+  double xx = 0, xy = 0, yx = 0, yy = 0;
+};
+
+struct GlobalObservables {
+  std::int64_t step = 0;
+  double time = 0, strain = 0, offset = 0;
+  Tensor2 stress_normal;      ///< -(1/A) sum_c r_a f^n_b (symmetric)
+  Tensor2 stress_tangential;  ///< -(1/A) sum_c r_a f^t_b (xy and yx differ)
+  Tensor2 stress_kinetic;     ///< -(1/A) sum_i m u_a u_b, u = v - U(y), U from strips
+  double pressure = 0, pressure_normal = 0, pressure_tangential = 0, pressure_kinetic = 0;
+  std::int64_t contacts = 0;
+  double coordination = 0;              ///< 2 N_c / N
+  double coordination_no_rattlers = 0;  ///< over particles with >= 2 contacts
+  std::int64_t rattlers = 0;
+  double kinetic_energy = 0, rotational_energy = 0;  ///< lab frame
+  double elastic_energy_normal = 0, elastic_energy_tangential = 0;
+  double granular_temperature = 0;      ///< (1/2N) sum m |v - U(y)|^2
+  double injected_power = 0;            ///< boundary power: sum_c ky_c rate Ly f^c_x
+  double dissipation_normal = 0;        ///< sum m_eff gamma_n v_n^2 (or gamma_n for raw)
+  double dissipation_tangential = 0;    ///< dashpot: sum m_eff gamma_t |v_t|^2
+  double dissipation_sliding = 0;       ///< Coulomb sliding: -F_t.v_t - dashpot part, sliding contacts
+  double torque_mean = 0;               ///< (1/N) sum_i tau_i
+};
+
+/// Column names of the CSV time series, in write order.
+const std::vector<std::string>& observable_columns();
+
+class GlobalObservablesHook {
+ public:
+  static constexpr bool enabled = true;
+  explicit GlobalObservablesHook(std::size_t n_particles, double boundary_velocity);
+  inline void contact(const ContactSample& s);
+  /// Call after the step: adds the kinetic parts and normalises by the area.
+  GlobalObservables finish(const Simulation& sim) const;
+
+ private:
+  Tensor2 sn_, st_;
+  double injected_ = 0, dn_ = 0, dt_ = 0, ds_ = 0, en_ = 0, et_ = 0;
+  std::int64_t contacts_ = 0;
+  double boundary_velocity_ = 0;
+  std::vector<std::int32_t> contacts_per_particle_;
+};
+
+inline void GlobalObservablesHook::contact(const ContactSample& s) {
+  // Stress -(1/A) sum r_a f_b: the sign and 1/A are applied in finish().
+  sn_.xx += s.dx * s.fnx;
+  sn_.xy += s.dx * s.fny;
+  sn_.yx += s.dy * s.fnx;
+  sn_.yy += s.dy * s.fny;
+  st_.xx += s.dx * s.ftx;
+  st_.xy += s.dx * s.fty;
+  st_.yx += s.dy * s.ftx;
+  st_.yy += s.dy * s.fty;
+  // Boundary power: j's image moves with vx_j + ky rate Ly; the force on it is -f.
+  const int ky = static_cast<int>(s.shift) / 5 - 1;
+  if (ky != 0) injected_ += ky * boundary_velocity_ * (s.fnx + s.ftx);
+  const double cn = s.damping_mass * s.gamma_n;
+  dn_ += cn * s.vn * s.vn;
+  const double ct = s.damping_mass * s.gamma_t;
+  const double vt2 = s.vtx * s.vtx + s.vty * s.vty;
+  if (s.sliding) {
+    // All of -F_t . v_t minus what the dashpot alone would dissipate.
+    ds_ += -(s.ftx * s.vtx + s.fty * s.vty) - ct * vt2;
+  }
+  dt_ += ct * vt2;
+  en_ += 0.5 * s.kn * s.overlap * s.overlap;
+  et_ += 0.5 * s.kt * (s.xi_x * s.xi_x + s.xi_y * s.xi_y);
+  ++contacts_;
+  ++contacts_per_particle_[s.i];
+  ++contacts_per_particle_[s.j];
+}
+
+/// CSV writer for the time series (header line, one row per sample, 17 digits).
+class ObservablesWriter {
+ public:
+  ObservablesWriter(const std::string& path, bool overwrite, bool append = false);
+  ~ObservablesWriter();
+  ObservablesWriter(const ObservablesWriter&) = delete;
+  ObservablesWriter& operator=(const ObservablesWriter&) = delete;
+  void write(const GlobalObservables& g);
+  void flush();
+
+ private:
+  std::FILE* f_ = nullptr;
+};
+
+}  // namespace dstmd

@@ -1,0 +1,82 @@
+// Run profiles: TOML files describing scene, protocol and outputs (profiles/*.toml).
+//
+// Every key is checked: unknown keys, wrong types and out-of-range values raise InputError
+// naming the file, the line and the dotted key. Relative paths are resolved against the
+// directory of the profile file. `--set section.key=value` overrides are applied to the
+// TOML document before validation (value parsed as a TOML value; bare words as strings).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "contact_law.hpp"
+#include "particles.hpp"
+
+namespace dstmd {
+
+/// [system] with `n`, `phi`, ...: a generated packing (see packing.hpp).
+struct PackingSpec {
+  std::int64_t n = 1024;          ///< number of disks, >= 2
+  double phi = 0.81;              ///< target area fraction, in (0, 0.9)
+  double size_ratio = 1.4;        ///< large / small radius, >= 1
+  double small_fraction = 0.5;    ///< number fraction of small disks, in [0, 1]
+  double small_radius = 0.5;      ///< > 0 (small diameter is the length unit)
+  std::uint64_t seed = 1;
+  double aspect = 1.0;            ///< Ly / Lx of the box, > 0
+};
+
+struct OutputDump {
+  std::string file;               ///< absolute path after resolution
+  std::int64_t every = 0;         ///< > 0
+  std::vector<std::string> columns;
+};
+struct OutputSeries {
+  std::string file;               ///< CSV time series of global observables
+  std::int64_t every = 0;         ///< > 0
+};
+struct OutputCheckpoint {
+  std::string file;
+  std::int64_t every = 0;         ///< > 0; also written at the end of the run
+};
+
+struct RunProfile {
+  std::string source;             ///< path of the profile file ("<embedded>" for the default)
+  std::string text;               ///< the TOML text after overrides (stored in checkpoints)
+
+  // [system]: exactly one of lammps_data / packing.
+  std::optional<std::string> lammps_data;  ///< absolute path
+  std::optional<PackingSpec> packing;
+
+  // [contact]
+  ContactLaw law;                 ///< kt / gamma_t "lammps-default" already resolved
+  // [integrate]
+  double dt = 0.05;               ///< > 0
+  InertiaShape inertia = InertiaShape::disc;
+  // [shear]
+  double rate = 0.0;              ///< true strain rate, any real (0 allowed)
+  // [neighbour]
+  double skin = 0.2;              ///< > 0
+  int sort_every = 20;            ///< >= 0, rebuilds between particle re-sorts
+  // [run]
+  std::int64_t steps = 0;         ///< >= 0
+  int threads = 0;                ///< 0: OpenMP default
+  // [output.*] (each optional)
+  std::optional<OutputDump> dump;
+  std::optional<OutputSeries> observables;
+  std::optional<OutputCheckpoint> checkpoint;
+  std::optional<std::string> final_data;  ///< [output.data] file: LAMMPS data at the end
+};
+
+/// Parse a profile file; `overrides` are "section.key=value" strings from --set.
+RunProfile load_profile(const std::string& path, const std::vector<std::string>& overrides = {});
+/// Parse profile text (name is used in messages; relative paths resolve against base_dir).
+RunProfile parse_profile(const std::string& text, const std::string& name,
+                         const std::string& base_dir,
+                         const std::vector<std::string>& overrides = {});
+/// The embedded default profile (the README's main command): a generated packing, small
+/// enough to finish in a few minutes on 2 cores.
+const std::string& embedded_default_profile();
+
+}  // namespace dstmd

@@ -1,0 +1,167 @@
+// The engine: owns the particle store, the box, the Verlet list and the tangential history,
+// and advances them by velocity-Verlet steps exactly as LAMMPS fix nve/sphere +
+// gran/hooke/history + fix deform xy erate remap v (SPEC.md sections 1-3).
+//
+// One step (ARCHITECTURE.md):
+//   half kick -> drift -> [rebuild: wrap, re-sort, list, history migration]
+//   -> contact kernel (history update, hooks) -> per-particle reduction -> half kick
+// The forces of step n see the offset s(n-1): LAMMPS sets the tilt at the end of a step.
+#pragma once
+
+#include <cstdint>
+
+#include "contact_kernel_scalar.hpp"
+#include "contact_law.hpp"
+#include "lees_edwards_box.hpp"
+#include "neighbour_search.hpp"
+#include "pair_force_reduction.hpp"
+#include "particles.hpp"
+#include "velocity_verlet.hpp"
+#include "verlet_list.hpp"
+
+namespace dstmd {
+
+struct EngineSettings {
+  ContactLaw law;
+  InertiaShape inertia = InertiaShape::disc;
+  double dt = 0.05;
+  NeighbourSettings neighbours;
+  /// Drag f -= viscous_damping * v on every particle (LAMMPS fix viscous), applied after
+  /// the contact forces; 0 for shear runs, used by packing preparation.
+  double viscous_damping = 0.0;
+};
+
+class Simulation {
+ public:
+  /// The box gives Lx, Ly, the shear rate, dt and the offset s(n) of every step n; the run
+  /// starts at step `start_step` (the LAMMPS timestep of the initial state).
+  Simulation(Particles particles, LeesEdwardsBox box, EngineSettings settings,
+             std::int64_t start_step = 0);
+
+  /// LAMMPS's run setup: build the list and evaluate forces without updating the history.
+  /// Called by step() if the forces are not valid; call it explicitly to see step-0 forces.
+  void setup();
+
+  /// One velocity-Verlet step. The hook sees every touching contact of this step's force
+  /// evaluation (positions of the new step, half-step velocities).
+  template <class Hook>
+  void step(Hook& hook);
+  void step() {
+    NoHook none;
+    step(none);
+  }
+  void run(std::int64_t steps) {
+    for (std::int64_t k = 0; k < steps; ++k) step();
+  }
+
+  /// Re-evaluate forces at the current state without touching the history, with a hook
+  /// (for analyses at the current step). The stored forces are overwritten with equal values
+  /// only if the history needs no Coulomb reset; use with care inside a run.
+  template <class Hook>
+  void evaluate_forces_without_history_update(Hook& hook) {
+    evaluate_forces<false>(hook);
+  }
+
+  const Particles& particles() const { return particles_; }
+  /// Mutable access invalidates the forces and the list: the next step runs setup again.
+  Particles& mutable_particles() {
+    forces_valid_ = false;
+    search_.invalidate();
+    return particles_;
+  }
+  const LeesEdwardsBox& box() const { return box_; }
+  const EngineSettings& settings() const { return settings_; }
+  const VerletList& verlet_list() const { return list_; }
+  VerletList& mutable_verlet_list() { return list_; }
+  const NeighbourSearch& neighbour_search() const { return search_; }
+  /// Number of completed steps (the LAMMPS timestep).
+  std::int64_t step_count() const { return step_; }
+  bool forces_valid() const { return forces_valid_; }
+  /// Offset used by the force evaluation of the state at hand (the one-step tilt lag).
+  double geometry_offset() const { return box_.offset(step_ - (forces_valid_ ? 1 : 0)); }
+  /// Scale the box and all positions affinely by (fx, fy) (LAMMPS fix deform remap x),
+  /// keeping the shear rate; invalidates the list and the forces. For compression.
+  void rescale_box(double factor_x, double factor_y);
+  /// Replace the shear rate from the current step on (the offset stays continuous: the
+  /// new box starts at the current offset). Invalidates forces (a new setup follows).
+  void set_shear_rate(double rate);
+
+  /// Total y-boundary crossings wrapped so far.
+  std::int64_t boundary_crossings() const { return crossings_; }
+
+  /// Everything needed to continue bit for bit (the checkpoint's content).
+  struct Snapshot {
+    Particles particles;
+    VerletList list;
+    NeighbourSearch::BuildState build;
+    std::int64_t step = 0;
+    std::int64_t crossings = 0;
+    bool forces_valid = false;
+  };
+  Snapshot snapshot() const;
+  void restore(Snapshot s);
+
+ private:
+  template <bool UpdateHistory, class Hook>
+  void evaluate_forces(Hook& hook);
+  void maybe_rebuild(std::int64_t geometry_step);
+  void kick();
+  void drift();
+  void reduce();
+  void apply_viscous_drag();
+
+  Particles particles_;
+  LeesEdwardsBox box_;
+  EngineSettings settings_;
+  NeighbourSearch search_;
+  VerletList list_;
+  std::int64_t step_ = 0;
+  std::int64_t crossings_ = 0;
+  bool forces_valid_ = false;
+};
+
+// ---------------------------------------------------------------------------------------
+
+template <bool UpdateHistory, class Hook>
+void Simulation::evaluate_forces(Hook& hook) {
+  // The geometry of the force evaluation made during step n+1 is that of step n.
+  const std::int64_t geometry_step = step_;
+  maybe_rebuild(geometry_step);
+  const ShiftTable shifts =
+      ShiftTable::make(box_.lx(), box_.ly(), search_.list_offset(box_, geometry_step),
+                       box_.boundary_velocity());
+  const ParticleView pv{particles_.x.data(),     particles_.y.data(),      particles_.vx.data(),
+                        particles_.vy.data(),    particles_.omega.data(),  particles_.radius.data(),
+                        particles_.mass.data()};
+  const PairView pairs = list_.view();
+  const std::size_t npairs = list_.size();
+  if constexpr (Hook::enabled) {
+    contact_forces_scalar<UpdateHistory>(pv, pairs, 0, npairs, shifts, settings_.law,
+                                         settings_.dt, hook);
+  } else {
+    const std::int64_t chunks = static_cast<std::int64_t>((npairs + 1023) / 1024);
+#pragma omp parallel for schedule(static)
+    for (std::int64_t b = 0; b < chunks; ++b) {
+      NoHook none;
+      const std::size_t begin = static_cast<std::size_t>(b) * 1024;
+      const std::size_t end = begin + 1024 < npairs ? begin + 1024 : npairs;
+      contact_forces_scalar<UpdateHistory>(pv, pairs, begin, end, shifts, settings_.law,
+                                           settings_.dt, none);
+    }
+  }
+  reduce();
+  if (settings_.viscous_damping != 0.0) apply_viscous_drag();
+  forces_valid_ = true;
+}
+
+template <class Hook>
+void Simulation::step(Hook& hook) {
+  if (!forces_valid_) setup();
+  kick();
+  drift();
+  evaluate_forces<true>(hook);
+  kick();
+  ++step_;
+}
+
+}  // namespace dstmd

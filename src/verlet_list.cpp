@@ -1,0 +1,21 @@
+#include "verlet_list.hpp"
+
+namespace dstmd {
+
+void VerletList::resize(std::size_t n) {
+  n_ = n;
+  const std::size_t np = padded_size(n);
+  i.assign(np, 0);
+  j.assign(np, 0);
+  shift.assign(np, 0);
+  for (auto* a : {&history_x, &history_y, &force_x, &force_y, &torque_unit}) a->assign(np, 0.0);
+}
+
+std::size_t VerletList::bytes() const {
+  return i.capacity() * 4 + j.capacity() * 4 + shift.capacity() +
+         8 * (history_x.capacity() + history_y.capacity() + force_x.capacity() +
+              force_y.capacity() + torque_unit.capacity()) +
+         4 * (incident_start.capacity() + incident.capacity());
+}
+
+}  // namespace dstmd

@@ -1,0 +1,42 @@
+// Half Verlet list with skin: the candidate pairs, their tangential history and their
+// per-step force records, all as dense arrays indexed by pair (ARCHITECTURE.md).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "aligned_vector.hpp"
+#include "contact_kernel_scalar.hpp"
+
+namespace dstmd {
+
+struct VerletList {
+  // Pair c couples particle i[c] with the image shift[c] of particle j[c].
+  aligned_vector<std::int32_t> i, j;
+  aligned_vector<std::uint8_t> shift;
+  // Tangential history xi of the ordered pair (i, j); zero when not touching.
+  aligned_vector<double> history_x, history_y;
+  // Force records written by the contact kernel at every force evaluation.
+  aligned_vector<double> force_x, force_y, torque_unit;
+  // Pairs incident on each particle, as (pair << 1) | side with side 0 for i, 1 for j,
+  // ordered by the partner's id: forces are summed in an order that depends neither on
+  // list rebuilds, particle re-sorting nor thread count.
+  std::vector<std::uint32_t> incident_start;
+  std::vector<std::uint32_t> incident;
+
+  std::size_t size() const { return n_; }
+  /// Resize the pair arrays to n pairs (padded); history and records zeroed.
+  void resize(std::size_t n);
+  PairView view() {
+    return PairView{i.data(),         j.data(),       shift.data(),       history_x.data(),
+                    history_y.data(), force_x.data(), force_y.data(), torque_unit.data()};
+  }
+  /// Heap bytes held by the list.
+  std::size_t bytes() const;
+
+ private:
+  std::size_t n_ = 0;
+};
+
+}  // namespace dstmd
