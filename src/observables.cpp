@@ -1,0 +1,176 @@
+#include "observables.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+
+#include "input_error.hpp"
+
+namespace dstmd {
+
+const std::vector<std::string>& observable_columns() {
+  static const std::vector<std::string> cols = {
+      "step", "time", "strain", "offset",
+      "sigma_n_xx", "sigma_n_xy", "sigma_n_yx", "sigma_n_yy",
+      "sigma_t_xx", "sigma_t_xy", "sigma_t_yx", "sigma_t_yy",
+      "sigma_k_xx", "sigma_k_xy", "sigma_k_yx", "sigma_k_yy",
+      "pressure", "pressure_n", "pressure_t", "pressure_k",
+      "contacts", "z", "z_no_rattlers", "rattlers",
+      "kinetic_energy", "rotational_energy", "elastic_energy_n", "elastic_energy_t",
+      "granular_temperature", "injected_power",
+      "dissipation_n", "dissipation_t", "dissipation_sliding", "torque_mean"};
+  return cols;
+}
+
+GlobalObservablesHook::GlobalObservablesHook(std::size_t n_particles, double boundary_velocity)
+    : boundary_velocity_(boundary_velocity), contacts_per_particle_(n_particles, 0) {}
+
+namespace {
+
+Tensor2 scaled(const Tensor2& t, double f) { return {f * t.xx, f * t.xy, f * t.yx, f * t.yy}; }
+
+/// Mean-flow profile U(y) from strips of width ~2 R_max (SPEC.md section 5): mass-weighted
+/// strip means of (vx, vy), with particles outside [0, Ly) mapped through the
+/// Lees–Edwards image rule first.
+struct StripProfile {
+  int n = 1;
+  double width = 0;
+  std::vector<double> ux, uy;
+};
+
+StripProfile mean_flow(const Particles& p, const LeesEdwardsBox& box) {
+  double rmax = 0;
+  for (std::size_t a = 0; a < p.size(); ++a) rmax = std::max(rmax, p.radius[a]);
+  StripProfile s;
+  s.n = std::max(1, static_cast<int>(std::lround(box.ly() / (2.0 * rmax))));
+  s.width = box.ly() / s.n;
+  std::vector<double> mass(s.n, 0.0);
+  s.ux.assign(s.n, 0.0);
+  s.uy.assign(s.n, 0.0);
+  for (std::size_t a = 0; a < p.size(); ++a) {
+    double y = p.y[a], vx = p.vx[a];
+    const double k = std::floor(y / box.ly());
+    y -= k * box.ly();
+    vx -= k * box.boundary_velocity();
+    const int strip = std::min(s.n - 1, std::max(0, static_cast<int>(y / s.width)));
+    mass[strip] += p.mass[a];
+    s.ux[strip] += p.mass[a] * vx;
+    s.uy[strip] += p.mass[a] * p.vy[a];
+  }
+  for (int k = 0; k < s.n; ++k) {
+    if (mass[k] > 0) {
+      s.ux[k] /= mass[k];
+      s.uy[k] /= mass[k];
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
+GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
+  const Particles& p = sim.particles();
+  const LeesEdwardsBox& box = sim.box();
+  const double inv_area = 1.0 / box.area();
+  const std::size_t n = p.size();
+  GlobalObservables g;
+  g.step = sim.step_count();
+  g.time = static_cast<double>(g.step) * box.dt();
+  g.strain = box.strain(g.step);
+  g.offset = box.offset(g.step);
+  g.stress_normal = scaled(sn_, -inv_area);
+  g.stress_tangential = scaled(st_, -inv_area);
+
+  const StripProfile flow = mean_flow(p, box);
+  const double c = inertia_factor(sim.settings().inertia);
+  Tensor2 kin;
+  double ke = 0, kr = 0, tg = 0, torque = 0;
+  for (std::size_t a = 0; a < n; ++a) {
+    const double m = p.mass[a];
+    ke += 0.5 * m * (p.vx[a] * p.vx[a] + p.vy[a] * p.vy[a]);
+    kr += 0.5 * c * m * p.radius[a] * p.radius[a] * p.omega[a] * p.omega[a];
+    double y = p.y[a], vx = p.vx[a];
+    const double k = std::floor(y / box.ly());
+    y -= k * box.ly();
+    vx -= k * box.boundary_velocity();
+    const int strip = std::min(flow.n - 1, std::max(0, static_cast<int>(y / flow.width)));
+    const double ux = vx - flow.ux[strip], uy = p.vy[a] - flow.uy[strip];
+    kin.xx += m * ux * ux;
+    kin.xy += m * ux * uy;
+    kin.yy += m * uy * uy;
+    tg += m * (ux * ux + uy * uy);
+    torque += p.torque[a];
+  }
+  kin.yx = kin.xy;
+  g.stress_kinetic = scaled(kin, -inv_area);
+  g.pressure_normal = -0.5 * (g.stress_normal.xx + g.stress_normal.yy);
+  g.pressure_tangential = -0.5 * (g.stress_tangential.xx + g.stress_tangential.yy);
+  g.pressure_kinetic = -0.5 * (g.stress_kinetic.xx + g.stress_kinetic.yy);
+  g.pressure = g.pressure_normal + g.pressure_tangential + g.pressure_kinetic;
+
+  g.contacts = contacts_;
+  g.coordination = n > 0 ? 2.0 * static_cast<double>(contacts_) / static_cast<double>(n) : 0.0;
+  std::int64_t carriers = 0, carrier_contacts = 0;
+  for (std::size_t a = 0; a < n; ++a) {
+    if (contacts_per_particle_[a] >= 2) {
+      ++carriers;
+      carrier_contacts += contacts_per_particle_[a];
+    }
+  }
+  g.rattlers = static_cast<std::int64_t>(n) - carriers;
+  g.coordination_no_rattlers =
+      carriers > 0 ? static_cast<double>(carrier_contacts) / static_cast<double>(carriers) : 0.0;
+
+  g.kinetic_energy = ke;
+  g.rotational_energy = kr;
+  g.elastic_energy_normal = en_;
+  g.elastic_energy_tangential = et_;
+  g.granular_temperature = n > 0 ? tg / (2.0 * static_cast<double>(n)) : 0.0;
+  g.injected_power = injected_;
+  g.dissipation_normal = dn_;
+  g.dissipation_tangential = dt_;
+  g.dissipation_sliding = ds_;
+  g.torque_mean = n > 0 ? torque / static_cast<double>(n) : 0.0;
+  return g;
+}
+
+ObservablesWriter::ObservablesWriter(const std::string& path, bool overwrite, bool append) {
+  const bool exists = std::filesystem::exists(path);
+  if (exists && !overwrite && !append)
+    throw InputError(path, 0, "", "output file exists; refusing to overwrite (use --overwrite)");
+  f_ = std::fopen(path.c_str(), append ? "a" : "w");
+  if (!f_) throw InputError(path, 0, "", "cannot open observables file for writing");
+  if (!append || !exists) {
+    const auto& cols = observable_columns();
+    for (std::size_t k = 0; k < cols.size(); ++k)
+      std::fprintf(f_, "%s%s", k ? "," : "", cols[k].c_str());
+    std::fputc('\n', f_);
+  }
+}
+
+ObservablesWriter::~ObservablesWriter() {
+  if (f_) std::fclose(f_);
+}
+
+void ObservablesWriter::write(const GlobalObservables& g) {
+  const double v[] = {g.time, g.strain, g.offset,
+                      g.stress_normal.xx, g.stress_normal.xy, g.stress_normal.yx,
+                      g.stress_normal.yy, g.stress_tangential.xx, g.stress_tangential.xy,
+                      g.stress_tangential.yx, g.stress_tangential.yy, g.stress_kinetic.xx,
+                      g.stress_kinetic.xy, g.stress_kinetic.yx, g.stress_kinetic.yy,
+                      g.pressure, g.pressure_normal, g.pressure_tangential, g.pressure_kinetic};
+  std::fprintf(f_, "%lld", static_cast<long long>(g.step));
+  for (double x : v) std::fprintf(f_, ",%.17g", x);
+  std::fprintf(f_, ",%lld,%.17g,%.17g,%lld", static_cast<long long>(g.contacts), g.coordination,
+               g.coordination_no_rattlers, static_cast<long long>(g.rattlers));
+  const double w[] = {g.kinetic_energy, g.rotational_energy, g.elastic_energy_normal,
+                      g.elastic_energy_tangential, g.granular_temperature, g.injected_power,
+                      g.dissipation_normal, g.dissipation_tangential, g.dissipation_sliding,
+                      g.torque_mean};
+  for (double x : w) std::fprintf(f_, ",%.17g", x);
+  std::fputc('\n', f_);
+}
+
+void ObservablesWriter::flush() { std::fflush(f_); }
+
+}  // namespace dstmd
