@@ -2,35 +2,41 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
+
+#include "shift_table.hpp"
 
 namespace dstmd {
 
-std::int64_t wrap_into_primary_cell(Particles& p, const LeesEdwardsBox& box, double offset) {
+NeighbourSearch::WrapResult wrap_into_primary_cell(Particles& p, const LeesEdwardsBox& box,
+                                                   double offset) {
   const double lx = box.lx(), ly = box.ly(), vb = box.boundary_velocity();
-  std::int64_t crossings = 0;
+  NeighbourSearch::WrapResult result;
   for (std::size_t a = 0; a < p.size(); ++a) {
+    const double vx_before = p.vx[a];
     // A particle may be up to a skin outside; loops handle any distance.
     while (p.y[a] >= ly) {
       p.y[a] -= ly;
       p.x[a] -= offset;
       p.vx[a] -= vb;
-      ++crossings;
+      ++result.crossings;
     }
     while (p.y[a] < 0.0) {
       p.y[a] += ly;
       p.x[a] += offset;
       p.vx[a] += vb;
-      ++crossings;
+      ++result.crossings;
     }
     if (p.y[a] >= ly) p.y[a] = 0.0;  // y = -tiny + ly rounded to ly
+    result.kinetic_energy_change += 0.5 * p.mass[a] * (p.vx[a] * p.vx[a] - vx_before * vx_before);
     p.x[a] = std::fmod(p.x[a], lx);
     if (p.x[a] < 0.0) p.x[a] += lx;
     if (p.x[a] >= lx) p.x[a] = 0.0;
   }
-  return crossings;
+  return result;
 }
 
-std::int64_t NeighbourSearch::rebuild(Particles& p, const LeesEdwardsBox& box,
+NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdwardsBox& box,
                                       std::int64_t geometry_step, VerletList& list) {
   const std::size_t n = p.size();
   // 1. Save the non-zero histories of the old list by particle id (indices may change).
@@ -45,7 +51,7 @@ std::int64_t NeighbourSearch::rebuild(Particles& p, const LeesEdwardsBox& box,
 
   // 2. Wrap with the offset of this geometry, 3. bin (and re-sort if due).
   const double offset = box.offset(geometry_step);
-  const std::int64_t crossings = wrap_into_primary_cell(p, box, offset);
+  const WrapResult wrapped = wrap_into_primary_cell(p, box, offset);
   state_.max_radius = 0.0;
   for (std::size_t a = 0; a < n; ++a) state_.max_radius = std::max(state_.max_radius, p.radius[a]);
   const double max_cutoff = 2.0 * state_.max_radius + settings_.skin;
@@ -66,9 +72,17 @@ std::int64_t NeighbourSearch::rebuild(Particles& p, const LeesEdwardsBox& box,
   // 4. Dense list with the migrated history.
   list.resize(candidates_.size());
   for (std::size_t c = 0; c < candidates_.size(); ++c) {
-    list.i[c] = candidates_[c].i;
-    list.j[c] = candidates_[c].j;
-    list.shift[c] = candidates_[c].shift;
+    // Canonical orientation, i the smaller id: the pair's arithmetic then does not depend
+    // on which cell found it, so the force records are bitwise independent of rebuild
+    // times and particle order.
+    CandidatePair cp = candidates_[c];
+    if (p.id[cp.i] > p.id[cp.j]) {
+      std::swap(cp.i, cp.j);
+      cp.shift = shift_index(-shift_kx(cp.shift), -shift_ky(cp.shift));
+    }
+    list.i[c] = cp.i;
+    list.j[c] = cp.j;
+    list.shift[c] = cp.shift;
     const HistoryVector h = history_map_.find(p.id[list.i[c]], p.id[list.j[c]]);
     list.history_x[c] = h.x;
     list.history_y[c] = h.y;
@@ -105,7 +119,7 @@ std::int64_t NeighbourSearch::rebuild(Particles& p, const LeesEdwardsBox& box,
   state_.offset = offset;
   state_.built = true;
   ++state_.builds;
-  return crossings;
+  return wrapped;
 }
 
 bool NeighbourSearch::needs_rebuild(const Particles& p, const LeesEdwardsBox& box,

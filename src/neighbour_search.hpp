@@ -28,8 +28,12 @@ class NeighbourSearch {
   /// Rebuild the list for the geometry of `geometry_step` (the step whose offset the next
   /// force evaluation uses). Wraps particles into the primary cell (vx shifted by the
   /// boundary velocity across y), re-sorts them if due, and carries the tangential history
-  /// over by particle ids. Returns the number of particles that crossed the y boundary.
-  std::int64_t rebuild(Particles& p, const LeesEdwardsBox& box, std::int64_t geometry_step,
+  /// over by particle ids.
+  struct WrapResult {
+    std::int64_t crossings = 0;          ///< y-boundary crossings wrapped
+    double kinetic_energy_change = 0.0;  ///< lab-frame KE jump from the vx shifts
+  };
+  WrapResult rebuild(Particles& p, const LeesEdwardsBox& box, std::int64_t geometry_step,
                        VerletList& list);
 
   /// True if some pair not in the list may have come into contact, or the list was never
@@ -71,7 +75,7 @@ class NeighbourSearch {
 };
 
 /// Wrap every particle into [0, Lx) x [0, Ly): across y the Lees–Edwards image rule
-/// (x -/+ s, vx -/+ rate Ly), then x modulo Lx. Returns the number of y crossings.
-std::int64_t wrap_into_primary_cell(Particles& p, const LeesEdwardsBox& box, double offset);
+/// (x -/+ s, vx -/+ rate Ly), then x modulo Lx.
+NeighbourSearch::WrapResult wrap_into_primary_cell(Particles& p, const LeesEdwardsBox& box, double offset);
 
 }  // namespace dstmd

@@ -23,8 +23,11 @@ void Simulation::setup() {
 }
 
 void Simulation::maybe_rebuild(std::int64_t geometry_step) {
-  if (search_.needs_rebuild(particles_, box_, geometry_step))
-    crossings_ += search_.rebuild(particles_, box_, geometry_step, list_);
+  if (search_.needs_rebuild(particles_, box_, geometry_step)) {
+    const NeighbourSearch::WrapResult w = search_.rebuild(particles_, box_, geometry_step, list_);
+    crossings_ += w.crossings;
+    wrap_energy_ += w.kinetic_energy_change;
+  }
 }
 
 void Simulation::kick() {

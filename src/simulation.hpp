@@ -88,6 +88,9 @@ class Simulation {
 
   /// Total y-boundary crossings wrapped so far.
   std::int64_t boundary_crossings() const { return crossings_; }
+  /// Sum of the lab-frame kinetic-energy jumps of wrapped particles (vx -/+ rate Ly): part
+  /// of the work done by the boundary in an energy balance. Not checkpointed.
+  double wrap_kinetic_energy() const { return wrap_energy_; }
 
   /// Everything needed to continue bit for bit (the checkpoint's content).
   struct Snapshot {
@@ -117,6 +120,7 @@ class Simulation {
   VerletList list_;
   std::int64_t step_ = 0;
   std::int64_t crossings_ = 0;
+  double wrap_energy_ = 0.0;
   bool forces_valid_ = false;
 };
 

@@ -35,4 +35,64 @@ Particles make_particles(std::size_t n, double r) {
   return p;
 }
 
+namespace {
+// splitmix64: a tiny, fully specified generator (same numbers on every platform).
+struct SplitMix {
+  std::uint64_t state;
+  std::uint64_t next() {
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
+  double symmetric() { return 2.0 * uniform() - 1.0; }                       // [-1, 1)
+};
+}  // namespace
+
+Scene lattice_scene(int nx, int ny, double spacing, double jitter, double v, double w,
+                    std::uint64_t seed) {
+  SplitMix rng{seed};
+  Scene s;
+  s.lx = nx * spacing;
+  s.ly = ny * spacing;
+  const std::size_t n = static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny);
+  s.particles.resize(n);
+  Particles& p = s.particles;
+  for (std::size_t a = 0; a < n; ++a) {
+    const int ix = static_cast<int>(a % static_cast<std::size_t>(nx));
+    const int iy = static_cast<int>(a / static_cast<std::size_t>(nx));
+    const bool large = rng.uniform() < 0.5;
+    p.id[a] = static_cast<std::int64_t>(a + 1);
+    p.type[a] = large ? 2 : 1;
+    p.radius[a] = large ? 0.7 : 0.5;
+    p.mass[a] = M_PI * p.radius[a] * p.radius[a];
+    p.x[a] = (ix + 0.5) * spacing + jitter * rng.symmetric();
+    p.y[a] = (iy + 0.5) * spacing + jitter * rng.symmetric();
+    p.vx[a] = v * rng.symmetric();
+    p.vy[a] = v * rng.symmetric();
+    p.omega[a] = w * rng.symmetric();
+  }
+  return s;
+}
+
+Scene random_scene(std::size_t n, double lx, double ly, std::uint64_t seed) {
+  SplitMix rng{seed};
+  Scene s;
+  s.lx = lx;
+  s.ly = ly;
+  s.particles.resize(n);
+  Particles& p = s.particles;
+  for (std::size_t a = 0; a < n; ++a) {
+    const bool large = rng.uniform() < 0.5;
+    p.id[a] = static_cast<std::int64_t>(a + 1);
+    p.type[a] = large ? 2 : 1;
+    p.radius[a] = large ? 0.7 : 0.5;
+    p.mass[a] = M_PI * p.radius[a] * p.radius[a];
+    p.x[a] = lx * rng.uniform();
+    p.y[a] = ly * rng.uniform();
+  }
+  return s;
+}
+
 }  // namespace dstmd::test

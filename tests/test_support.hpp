@@ -17,4 +17,18 @@ std::string make_temp_dir(const std::string& tag);
 /// n particles with ids 1..n, radius r, mass pi r^2, at rest at the given positions.
 Particles make_particles(std::size_t n, double r);
 
+/// A dense bidisperse scene for dynamics tests: nx * ny disks (radii 0.5 / 0.7, random
+/// types, mass = area) on a square lattice of the given spacing (1.15 gives contacts with
+/// small overlaps), jittered by +-jitter, with random velocities of size v and spins w.
+/// Box is nx*spacing by ny*spacing. Deterministic in seed (own generator, no <random>
+/// distributions).
+struct Scene {
+  Particles particles;
+  double lx, ly;
+};
+Scene lattice_scene(int nx, int ny, double spacing, double jitter, double v, double w,
+                    std::uint64_t seed);
+/// Uniform random disks (overlaps allowed) for geometry-only tests.
+Scene random_scene(std::size_t n, double lx, double ly, std::uint64_t seed);
+
 }  // namespace dstmd::test
