@@ -42,9 +42,13 @@ struct PairView {
 };
 
 /// Analysis hook that does nothing: the compiler removes every trace of it.
+/// A hook provides `static constexpr bool enabled`, contact(const ContactSample&) for
+/// every touching pair and separation(const SeparationSample&) for pairs whose history is
+/// discarded at this evaluation.
 struct NoHook {
   static constexpr bool enabled = false;
   void contact(const ContactSample&) {}
+  void separation(const SeparationSample&) {}
 };
 
 template <bool UpdateHistory, class Hook>
@@ -64,6 +68,10 @@ inline void contact_forces_scalar(const ParticleView& p, const PairView& pairs,
     const double radsum = radi + radj;
     if (rsq >= radsum * radsum) {
       // Not touching: history zeroed at once (SPEC.md section 1).
+      if constexpr (Hook::enabled) {
+        if (pairs.history_x[c] != 0.0 || pairs.history_y[c] != 0.0)
+          hook.separation(SeparationSample{c, i, j, pairs.history_x[c], pairs.history_y[c], kt});
+      }
       pairs.history_x[c] = 0.0;
       pairs.history_y[c] = 0.0;
       pairs.force_x[c] = 0.0;
@@ -97,6 +105,7 @@ inline void contact_forces_scalar(const ParticleView& p, const PairView& pairs,
     const double vtr2 = vt2 - delx * wr3;
 
     double s1 = pairs.history_x[c], s2 = pairs.history_y[c];
+    const double xi_old_x = s1, xi_old_y = s2;
     if constexpr (UpdateHistory) {
       s1 += vtr1 * dt;
       s2 += vtr2 * dt;
@@ -163,6 +172,8 @@ inline void contact_forces_scalar(const ParticleView& p, const PairView& pairs,
       s.gamma_n = gamman;
       s.gamma_t = gammat;
       s.kt = kt;
+      s.xi_old_x = xi_old_x;
+      s.xi_old_y = xi_old_y;
       s.xi_trial_x = xi_trial_x;
       s.xi_trial_y = xi_trial_y;
       s.xi_x = s1;

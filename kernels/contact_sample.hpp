@@ -22,10 +22,20 @@ struct ContactSample {
   double vtx, vty;        ///< tangential relative velocity at the contact point
   double damping_mass;    ///< m_eff (mass-weighted damping) or 1 (raw)
   double gamma_n, gamma_t, kt;  ///< damping rates and tangential stiffness used
+  double xi_old_x, xi_old_y;      ///< history before this evaluation
   double xi_trial_x, xi_trial_y;  ///< history after increment and projection, before the cap
   double xi_x, xi_y;      ///< history after the cap (what is stored)
   bool sliding;           ///< the Coulomb cap was applied
   double torque_i, torque_j;  ///< torques this contact exerts on i and j (z)
+};
+
+/// A pair that stopped touching while it still carried tangential history: the history
+/// (and its spring energy 1/2 kt |xi|^2) is discarded at this evaluation.
+struct SeparationSample {
+  std::size_t pair;
+  std::int32_t i, j;
+  double xi_x, xi_y;  ///< the discarded history
+  double kt;
 };
 
 }  // namespace dstmd

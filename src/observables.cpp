@@ -22,8 +22,9 @@ const std::vector<std::string>& observable_columns() {
   return cols;
 }
 
-GlobalObservablesHook::GlobalObservablesHook(std::size_t n_particles, double boundary_velocity)
-    : boundary_velocity_(boundary_velocity), contacts_per_particle_(n_particles, 0) {}
+GlobalObservablesHook::GlobalObservablesHook(std::size_t n_particles, double boundary_velocity,
+                                             double dt)
+    : boundary_velocity_(boundary_velocity), dt_step_(dt), contacts_per_particle_(n_particles, 0) {}
 
 namespace {
 
@@ -127,9 +128,23 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   g.elastic_energy_tangential = et_;
   g.granular_temperature = n > 0 ? tg / (2.0 * static_cast<double>(n)) : 0.0;
   g.injected_power = injected_;
-  g.dissipation_normal = dn_;
-  g.dissipation_tangential = dt_;
-  g.dissipation_sliding = ds_;
+  // Powers with the full-step velocities (see PowerRecord).
+  const double vb = box.boundary_velocity();
+  double dn = 0, dt = 0, wt = 0;
+  for (const PowerRecord& c : records_) {
+    const double vrx = p.vx[c.i] - (p.vx[c.j] + c.ky * vb), vry = p.vy[c.i] - p.vy[c.j];
+    const double vn = vrx * c.nx + vry * c.ny;
+    const double rot = p.radius[c.i] * p.omega[c.i] + p.radius[c.j] * p.omega[c.j];
+    // v_t = (v_r - v_n n) - (R_i w_i + R_j w_j) t, t = (-n_y, n_x) (SPEC.md section 1).
+    const double vtx = vrx - vn * c.nx + rot * c.ny;
+    const double vty = vry - vn * c.ny - rot * c.nx;
+    dn += c.normal_damping * vn;
+    dt += -(c.damp_tx * vtx + c.damp_ty * vty);
+    wt += c.ftx * vtx + c.fty * vty;
+  }
+  g.dissipation_normal = dn;
+  g.dissipation_tangential = dt;
+  g.dissipation_sliding = -wt - (spring_change_ - discarded_) / dt_step_ - dt;
   g.torque_mean = n > 0 ? torque / static_cast<double>(n) : 0.0;
   return g;
 }

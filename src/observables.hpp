@@ -2,7 +2,7 @@
 // the force loop of that step plus a pass over the particles after the step.
 //
 // Usage (what the driver does at sampling steps):
-//   GlobalObservablesHook hook(sim.particles().size());
+//   GlobalObservablesHook hook(sim.particles().size(), sim.box().boundary_velocity(), dt);
 //   sim.step(hook);
 //   GlobalObservables g = hook.finish(sim);
 #pragma once
@@ -37,9 +37,15 @@ struct GlobalObservables {
   double elastic_energy_normal = 0, elastic_energy_tangential = 0;
   double granular_temperature = 0;      ///< (1/2N) sum m |v - U(y)|^2
   double injected_power = 0;            ///< boundary power: sum_c ky_c rate Ly f^c_x
-  double dissipation_normal = 0;        ///< sum m_eff gamma_n v_n^2 (or gamma_n for raw)
-  double dissipation_tangential = 0;    ///< dashpot: sum m_eff gamma_t |v_t|^2
-  double dissipation_sliding = 0;       ///< Coulomb sliding: -F_t.v_t - dashpot part, sliding contacts
+  // Dissipation as powers, each force of this step times the relative velocity of this
+  // (full) step, the pairing that velocity Verlet's energy budget uses; with these the
+  // balance work = dE + dissipation closes to O(dt^2).
+  double dissipation_normal = 0;        ///< normal dashpot, ~ sum m_eff gamma_n v_n^2
+  double dissipation_tangential = 0;    ///< tangential dashpot, ~ sum m_eff gamma_t |v_t|^2
+  /// Everything else the tangential spring loses: Coulomb resets, projection of the
+  /// history onto the rotated contact plane, histories discarded at separation. It is
+  /// -F_t.v_t - dU_t/dt - tangential dashpot, U_t = kt |xi|^2 / 2 summed over contacts.
+  double dissipation_sliding = 0;
   double torque_mean = 0;               ///< (1/N) sum_i tau_i
 };
 
@@ -49,17 +55,33 @@ const std::vector<std::string>& observable_columns();
 class GlobalObservablesHook {
  public:
   static constexpr bool enabled = true;
-  explicit GlobalObservablesHook(std::size_t n_particles, double boundary_velocity);
+  /// dt: the time step (dissipation is reported as a power).
+  GlobalObservablesHook(std::size_t n_particles, double boundary_velocity, double dt);
   inline void contact(const ContactSample& s);
-  /// Call after the step: adds the kinetic parts and normalises by the area.
+  void separation(const SeparationSample& s) {
+    // The discarded history takes its spring energy with it.
+    discarded_ += 0.5 * s.kt * (s.xi_x * s.xi_x + s.xi_y * s.xi_y);
+  }
+  /// Call after the step: kinetic parts, powers with the full-step velocities, 1/A.
   GlobalObservables finish(const Simulation& sim) const;
 
  private:
+  /// What finish() needs of a contact to evaluate powers with the full-step velocities:
+  /// in the velocity-Verlet energy budget a force evaluated at step n does work with the
+  /// velocity of step n, while the force law itself used the half-step velocity.
+  struct PowerRecord {
+    std::int32_t i, j, ky;
+    double nx, ny;
+    double normal_damping;      ///< c_n v_n (half step): damping force on i is -this * n
+    double ftx, fty;            ///< tangential force on i
+    double damp_tx, damp_ty;    ///< tangential dashpot force on i, -c_t v_t (half step)
+  };
   Tensor2 sn_, st_;
-  double injected_ = 0, dn_ = 0, dt_ = 0, ds_ = 0, en_ = 0, et_ = 0;
+  double injected_ = 0, en_ = 0, et_ = 0, spring_change_ = 0, discarded_ = 0;
   std::int64_t contacts_ = 0;
-  double boundary_velocity_ = 0;
+  double boundary_velocity_ = 0, dt_step_ = 1;
   std::vector<std::int32_t> contacts_per_particle_;
+  std::vector<PowerRecord> records_;
 };
 
 inline void GlobalObservablesHook::contact(const ContactSample& s) {
@@ -75,17 +97,13 @@ inline void GlobalObservablesHook::contact(const ContactSample& s) {
   // Boundary power: j's image moves with vx_j + ky rate Ly; the force on it is -f.
   const int ky = static_cast<int>(s.shift) / 5 - 1;
   if (ky != 0) injected_ += ky * boundary_velocity_ * (s.fnx + s.ftx);
-  const double cn = s.damping_mass * s.gamma_n;
-  dn_ += cn * s.vn * s.vn;
-  const double ct = s.damping_mass * s.gamma_t;
-  const double vt2 = s.vtx * s.vtx + s.vty * s.vty;
-  if (s.sliding) {
-    // All of -F_t . v_t minus what the dashpot alone would dissipate.
-    ds_ += -(s.ftx * s.vtx + s.fty * s.vty) - ct * vt2;
-  }
-  dt_ += ct * vt2;
   en_ += 0.5 * s.kn * s.overlap * s.overlap;
-  et_ += 0.5 * s.kt * (s.xi_x * s.xi_x + s.xi_y * s.xi_y);
+  const double xi2 = s.xi_x * s.xi_x + s.xi_y * s.xi_y;
+  et_ += 0.5 * s.kt * xi2;
+  spring_change_ += 0.5 * s.kt * (xi2 - (s.xi_old_x * s.xi_old_x + s.xi_old_y * s.xi_old_y));
+  const double cn = s.damping_mass * s.gamma_n, ct = s.damping_mass * s.gamma_t;
+  records_.push_back(PowerRecord{s.i, s.j, ky, s.dx / s.r, s.dy / s.r, cn * s.vn, s.ftx, s.fty,
+                                 -ct * s.vtx, -ct * s.vty});
   ++contacts_;
   ++contacts_per_particle_[s.i];
   ++contacts_per_particle_[s.j];

@@ -76,6 +76,26 @@ Scene lattice_scene(int nx, int ny, double spacing, double jitter, double v, dou
   return s;
 }
 
+Scene relaxed_scene(int nx, int ny, double spacing, double v, double w, std::uint64_t seed,
+                    int steps) {
+  Scene s = lattice_scene(nx, ny, spacing, 0.05, 0.0, 0.0, seed);
+  EngineSettings settings;
+  settings.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 0.5, true, true};
+  settings.viscous_damping = 0.5;
+  Simulation sim(s.particles, LeesEdwardsBox(s.lx, s.ly, 0.0, 0.05), settings);
+  sim.run(steps);
+  s.particles = sim.particles();
+  SplitMix rng{seed ^ 0xABCDEFull};
+  Particles& p = s.particles;
+  for (std::size_t a = 0; a < p.size(); ++a) {
+    p.vx[a] = v * rng.symmetric();
+    p.vy[a] = v * rng.symmetric();
+    p.omega[a] = w * rng.symmetric();
+    p.fx[a] = p.fy[a] = p.torque[a] = 0.0;
+  }
+  return s;
+}
+
 Scene random_scene(std::size_t n, double lx, double ly, std::uint64_t seed) {
   SplitMix rng{seed};
   Scene s;

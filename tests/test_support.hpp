@@ -4,6 +4,7 @@
 #include <string>
 
 #include "particles.hpp"
+#include "simulation.hpp"
 
 namespace dstmd::test {
 
@@ -28,6 +29,11 @@ struct Scene {
 };
 Scene lattice_scene(int nx, int ny, double spacing, double jitter, double v, double w,
                     std::uint64_t seed);
+/// lattice_scene relaxed with viscous drag (LAMMPS fix viscous 0.5) for `steps` steps at
+/// rest, then given fresh random velocities v and spins w: a dense contact network with
+/// small overlaps.
+Scene relaxed_scene(int nx, int ny, double spacing, double v, double w, std::uint64_t seed,
+                    int steps = 3000);
 /// Uniform random disks (overlaps allowed) for geometry-only tests.
 Scene random_scene(std::size_t n, double lx, double ly, std::uint64_t seed);
 

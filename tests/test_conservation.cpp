@@ -1,0 +1,140 @@
+// Conservation and balance laws: momentum, energy balance under shear, stress identity
+// (SPEC.md section 4).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "observables.hpp"
+#include "simulation.hpp"
+#include "test_support.hpp"
+
+namespace dstmd {
+namespace {
+
+TEST(Momentum, PeriodicUnshearedSystemConservesTotalMomentumToRoundOff) {
+  const auto scene = test::relaxed_scene(16, 16, 1.15, 1e-2, 1e-2, 11);
+  EngineSettings s;
+  s.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 0.5, true, true};
+  Simulation sim(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, 0.0, 0.05), s);
+  auto momentum = [&] {
+    const auto& p = sim.particles();
+    double px = 0, py = 0, scale = 0;
+    for (std::size_t a = 0; a < p.size(); ++a) {
+      px += p.mass[a] * p.vx[a];
+      py += p.mass[a] * p.vy[a];
+      scale += p.mass[a] * std::hypot(p.vx[a], p.vy[a]);
+    }
+    return std::array<double, 3>{px, py, scale};
+  };
+  const auto p0 = momentum();
+  sim.run(5000);
+  const auto p1 = momentum();
+  // Pair forces are exactly antisymmetric; only the summation rounds: ~1e-16 per step.
+  EXPECT_LT(std::fabs(p1[0] - p0[0]), 1e-13 * p0[2]);
+  EXPECT_LT(std::fabs(p1[1] - p0[1]), 1e-13 * p0[2]);
+  EXPECT_GT(p1[2], 0.05 * p0[2]);  // the system still moves: the test can fail
+}
+
+struct Balance {
+  double residual, work, dissipation, energy_change;
+};
+
+// Boundary work = change of energy + dissipation, integrated over a fixed physical time.
+// Powers are measured at each force evaluation (positions of the new step, half-step
+// velocities); energies at full steps.
+Balance energy_balance(double dt, double total_time) {
+  static const auto scene = test::relaxed_scene(16, 16, 1.15, 0.0, 0.0, 5);
+  Particles p = scene.particles;
+  const double rate = 2e-3;
+  for (std::size_t a = 0; a < p.size(); ++a) p.vx[a] = rate * p.y[a];  // start from the flow
+  EngineSettings s;
+  s.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 0.5, true, true};
+  s.dt = dt;
+  Simulation sim(p, LeesEdwardsBox(scene.lx, scene.ly, rate, dt), s);
+  auto energy = [](const GlobalObservables& g) {
+    return g.kinetic_energy + g.rotational_energy + g.elastic_energy_normal +
+           g.elastic_energy_tangential;
+  };
+  GlobalObservablesHook h0(p.size(), sim.box().boundary_velocity(), sim.settings().dt);
+  sim.setup();
+  sim.evaluate_forces_without_history_update(h0);
+  const double e0 = energy(h0.finish(sim));
+  const auto steps = static_cast<std::int64_t>(std::llround(total_time / dt));
+  double work = 0, dissipation = 0, e1 = 0;
+  for (std::int64_t n = 0; n < steps; ++n) {
+    GlobalObservablesHook h(p.size(), sim.box().boundary_velocity(), sim.settings().dt);
+    sim.step(h);
+    const GlobalObservables g = h.finish(sim);
+    work += dt * g.injected_power;
+    dissipation += dt * (g.dissipation_normal + g.dissipation_tangential + g.dissipation_sliding);
+    e1 = energy(g);
+  }
+  work += sim.wrap_kinetic_energy();
+  return {work - (e1 - e0) - dissipation, work, dissipation, e1 - e0};
+}
+
+TEST(EnergyBalance, BoundaryWorkEqualsEnergyChangePlusDissipationResidualShrinksAsDtSquared) {
+  const double time = 2000.0;  // 1e5 steps at the smallest dt
+  const Balance a = energy_balance(0.04, time);
+  const Balance b = energy_balance(0.02, time);
+  const Balance c = energy_balance(0.01, time);
+  for (const Balance& x : {a, b, c})
+    std::printf("work %.6e  dE %.6e  dissipation %.6e  residual %.3e\n", x.work,
+                x.energy_change, x.dissipation, x.residual);
+  // The balance holds to a small fraction of the work ...
+  EXPECT_LT(std::fabs(c.residual), 1e-3 * std::fabs(c.work));
+  EXPECT_GT(c.work, 0.0);
+  // ... and the residual is a discretisation error of second order: halving dt divides it
+  // by about 4 (first order would give 2). The runs are chaotic and their trajectories
+  // differ, so the O(dt^2) coefficient itself fluctuates: require 3 <= ratio <= 16.
+  const double r1 = std::fabs(a.residual / b.residual), r2 = std::fabs(b.residual / c.residual);
+  std::printf("residual ratios %.3f %.3f (dt^2: 4, dt: 2)\n", r1, r2);
+  EXPECT_GE(r1, 3.0);
+  EXPECT_LE(r1, 16.0);
+  EXPECT_GE(r2, 3.0);
+  EXPECT_LE(r2, 16.0);
+  EXPECT_LT(std::fabs(a.residual), 1e-4 * std::fabs(a.work) * 4.0);
+}
+
+// Records r/(R_i+R_j) (tau_i + tau_j) per contact beside the observables.
+struct CoupleHook {
+  static constexpr bool enabled = true;
+  GlobalObservablesHook inner;
+  double couple = 0, abs_couple = 0, max_rel_overlap = 0;
+  void contact(const ContactSample& s) {
+    inner.contact(s);
+    couple += s.r / (s.r + s.overlap) * (s.torque_i + s.torque_j);
+    abs_couple += std::fabs(s.torque_i + s.torque_j);
+    max_rel_overlap = std::max(max_rel_overlap, s.overlap / (s.r + s.overlap));
+  }
+  void separation(const SeparationSample& s) { inner.separation(s); }
+};
+
+TEST(StressIdentity, AntisymmetricStressEqualsContactCouples) {
+  const auto scene = test::relaxed_scene(16, 16, 1.15, 1e-3, 1e-3, 8);
+  EngineSettings s;
+  s.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 0.5, true, true};
+  Simulation sim(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, 1e-3, 0.05), s);
+  sim.run(500);
+  CoupleHook hook{GlobalObservablesHook(sim.particles().size(), sim.box().boundary_velocity(), sim.settings().dt)};
+  sim.step(hook);
+  const GlobalObservables g = hook.inner.finish(sim);
+  const double lhs = (g.stress_normal.xy + g.stress_tangential.xy) -
+                     (g.stress_normal.yx + g.stress_tangential.yx);
+  const double rhs = hook.couple / sim.box().area();
+  const double scale = std::fabs(g.stress_tangential.xy) + std::fabs(g.stress_tangential.yx);
+  ASSERT_GT(std::fabs(lhs), 1e-6 * scale);  // non-trivial couple stress
+  EXPECT_NEAR(lhs, rhs, 1e-13 * scale);
+  // The normal part is symmetric exactly in exact arithmetic, to round-off here.
+  EXPECT_NEAR(g.stress_normal.xy, g.stress_normal.yx, 1e-13 * std::fabs(g.stress_normal.xy));
+  // (1/A) sum_p tau_p is close to the couple stress (SPEC.md section 4).
+  // They differ by sum (1 - r/(R_i+R_j)) (tau_i + tau_j), bounded by the largest relative
+  // overlap times sum |tau_i + tau_j|.
+  double torque_sum = 0;
+  for (std::size_t a = 0; a < sim.particles().size(); ++a) torque_sum += sim.particles().torque[a];
+  EXPECT_LE(std::fabs(torque_sum - hook.couple), hook.max_rel_overlap * hook.abs_couple + 1e-18);
+}
+
+}  // namespace
+}  // namespace dstmd

@@ -1,0 +1,113 @@
+// The tangential history survives list rebuilds and particle re-sorting (SPEC.md section 1;
+// history keyed by particle ids).
+#include <gtest/gtest.h>
+
+#include <omp.h>
+
+#include <cmath>
+#include <cstring>
+#include <map>
+
+#include "simulation.hpp"
+#include "test_support.hpp"
+
+namespace dstmd {
+namespace {
+
+struct Outcome {
+  std::map<std::int64_t, std::array<double, 8>> by_id;  // x y vx vy w fx fy tq
+  std::int64_t crossings = 0;
+  std::int64_t builds = 0;
+  std::size_t sliding_or_stuck = 0;
+};
+
+Outcome run(double rate, int steps, bool every_step, int sort_every, double v, int threads = 1) {
+  static const auto base = test::relaxed_scene(20, 20, 1.15, 0.0, 0.0, 3);
+  auto scene = base;
+  for (std::size_t a = 0; a < scene.particles.size(); ++a) {
+    // Deterministic small velocities.
+    scene.particles.vx[a] = v * std::sin(1.3 * a);
+    scene.particles.vy[a] = v * std::cos(0.7 * a);
+    scene.particles.omega[a] = v * std::sin(2.1 * a);
+  }
+  EngineSettings s;
+  s.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 0.5, true, true};
+  s.neighbours.rebuild_every_step = every_step;
+  s.neighbours.sort_every = sort_every;
+  Simulation sim(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, rate, 0.05), s);
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(threads);
+  sim.run(steps);
+  omp_set_num_threads(saved);
+  Outcome r;
+  const auto& p = sim.particles();
+  for (std::size_t a = 0; a < p.size(); ++a)
+    r.by_id[p.id[a]] = {p.x[a], p.y[a], p.vx[a], p.vy[a], p.omega[a], p.fx[a], p.fy[a],
+                        p.torque[a]};
+  r.crossings = sim.boundary_crossings();
+  r.builds = sim.neighbour_search().builds();
+  for (std::size_t c = 0; c < sim.verlet_list().size(); ++c)
+    r.sliding_or_stuck += sim.verlet_list().history_x[c] != 0.0;
+  return r;
+}
+
+bool bitwise_equal(const Outcome& a, const Outcome& b) {
+  if (a.by_id.size() != b.by_id.size()) return false;
+  for (const auto& [id, va] : a.by_id)
+    if (std::memcmp(va.data(), b.by_id.at(id).data(), sizeof(double) * va.size()) != 0)
+      return false;
+  return true;
+}
+
+double max_relative_difference(const Outcome& a, const Outcome& b, int column, double scale) {
+  double worst = 0;
+  for (const auto& [id, va] : a.by_id)
+    worst = std::max(worst, std::fabs(va[column] - b.by_id.at(id)[column]) / scale);
+  return worst;
+}
+
+TEST(HistoryMigration, RebuildEveryStepOrRarelyAndReSortingGiveTheSameTrajectoryBitwise) {
+  // No particle crosses a boundary here (low velocities, slow shear), so wrapping never
+  // changes a coordinate and the force summation order is fixed by partner ids: the
+  // trajectories must agree bit for bit.
+  const Outcome rare = run(1e-4, 1000, false, 0, 1e-4);
+  const Outcome every = run(1e-4, 1000, true, 0, 1e-4);
+  const Outcome sorted = run(1e-4, 1000, false, 1, 1e-4);
+  const Outcome every_sorted = run(1e-4, 1000, true, 3, 1e-4);
+  ASSERT_EQ(rare.crossings, 0);
+  ASSERT_GT(rare.sliding_or_stuck, 100u);  // many contacts carry history
+  EXPECT_EQ(every.builds, 1001);
+  EXPECT_LT(rare.builds, 50);
+  EXPECT_TRUE(bitwise_equal(rare, every));
+  EXPECT_TRUE(bitwise_equal(rare, sorted));
+  EXPECT_TRUE(bitwise_equal(rare, every_sorted));
+}
+
+TEST(HistoryMigration, WithBoundaryCrossingsTrajectoriesAgreeTo1e9Relative) {
+  // Faster shear and livelier particles: particles cross the boundaries and are wrapped at
+  // different steps in the two runs, which changes coordinates by rounding only.
+  const Outcome rare = run(2e-3, 1000, false, 2, 2e-3);
+  const Outcome every = run(2e-3, 1000, true, 0, 2e-3);
+  ASSERT_GT(rare.crossings, 0);
+  ASSERT_GT(rare.sliding_or_stuck, 100u);
+  // Positions compared through the image-invariant velocity of the bulk is messy; compare
+  // forces and spins (image-independent) and velocities of particles in the same image.
+  double fscale = 0, wscale = 0;
+  for (const auto& [id, v] : rare.by_id) {
+    fscale = std::max(fscale, std::hypot(v[5], v[6]));
+    wscale = std::max(wscale, std::fabs(v[4]));
+  }
+  EXPECT_LT(max_relative_difference(rare, every, 5, fscale), 1e-9);
+  EXPECT_LT(max_relative_difference(rare, every, 6, fscale), 1e-9);
+  EXPECT_LT(max_relative_difference(rare, every, 4, wscale), 1e-9);
+  EXPECT_LT(max_relative_difference(rare, every, 7, fscale), 1e-9);
+}
+
+TEST(Threads, OneAndTwoThreadsGiveBitwiseIdenticalTrajectories) {
+  const Outcome one = run(2e-3, 500, false, 2, 2e-3, 1);
+  const Outcome two = run(2e-3, 500, false, 2, 2e-3, 2);
+  EXPECT_TRUE(bitwise_equal(one, two));
+}
+
+}  // namespace
+}  // namespace dstmd
