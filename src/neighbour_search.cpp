@@ -27,7 +27,14 @@ NeighbourSearch::WrapResult wrap_into_primary_cell(Particles& p, const LeesEdwar
       p.vx[a] += vb;
       ++result.crossings;
     }
-    if (p.y[a] >= ly) p.y[a] = 0.0;  // y = -tiny + ly rounded to ly
+    if (p.y[a] >= ly) {
+      // y = -tiny + ly rounded to ly: the particle sits at y = 0 of this cell, so the
+      // crossing is undone (image shift of x and vx included), as LAMMPS Domain::pbc does.
+      p.y[a] = 0.0;
+      p.x[a] -= offset;
+      p.vx[a] -= vb;
+      --result.crossings;
+    }
     result.kinetic_energy_change += 0.5 * p.mass[a] * (p.vx[a] * p.vx[a] - vx_before * vx_before);
     p.x[a] = std::fmod(p.x[a], lx);
     if (p.x[a] < 0.0) p.x[a] += lx;
