@@ -23,6 +23,9 @@ struct CheckpointContent {
   Simulation::Snapshot snapshot;
 };
 
+/// Throws std::runtime_error naming `path` if it cannot be written; a checkpoint already at
+/// `path` is then left as it was. Layout: see checkpoint.cpp. Not stored: the observables
+/// accumulator Simulation::wrap_kinetic_energy() (a resumed run counts it from zero).
 void write_checkpoint(const std::string& path, const Simulation& sim,
                       const std::string& profile_text);
 /// Throws InputError naming the file on a wrong magic, unknown version, truncation or
