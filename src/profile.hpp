@@ -4,14 +4,18 @@
 // naming the file, the line and the dotted key. Relative paths are resolved against the
 // directory of the profile file. `--set section.key=value` overrides are applied to the
 // TOML document before validation (value parsed as a TOML value; bare words as strings).
+// Numbers accept integers (kn = 1); integer keys accept floats only when exactly integral
+// (steps = 1e6 is 1000000, steps = 1.5 is an error).
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "contact_law.hpp"
+#include "input_error.hpp"
 #include "particles.hpp"
 
 namespace dstmd {
@@ -41,9 +45,24 @@ struct OutputCheckpoint {
   std::int64_t every = 0;         ///< > 0; also written at the end of the run
 };
 
+/// Where a key of the final document was given: the profile file and line, or the --set
+/// argument (line 0).
+struct KeyOrigin {
+  std::string file;
+  int line = 0;
+};
+
 struct RunProfile {
   std::string source;             ///< path of the profile file ("<embedded>" for the default)
-  std::string text;               ///< the TOML text after overrides (stored in checkpoints)
+  /// The final document (overrides applied) as canonical TOML: sections and keys in schema
+  /// order, comments dropped, floats in shortest round-trip form, paths as written (relative
+  /// ones stay relative to base_dir). Stored in checkpoints; parse_profile(text, ...,
+  /// base_dir) re-creates this profile.
+  std::string text;
+  std::string base_dir;           ///< absolute directory relative paths were resolved against
+  /// Origin of every key and section given in the document, by dotted name ("contact.kn",
+  /// "output.dump"), for messages about values that are checked later (files, data).
+  std::map<std::string, KeyOrigin> origins;
 
   // [system]: exactly one of lammps_data / packing.
   std::optional<std::string> lammps_data;  ///< absolute path
@@ -76,7 +95,25 @@ RunProfile parse_profile(const std::string& text, const std::string& name,
                          const std::string& base_dir,
                          const std::vector<std::string>& overrides = {});
 /// The embedded default profile (the README's main command): a generated packing, small
-/// enough to finish in a few minutes on 2 cores.
+/// enough to finish in a few minutes on 2 cores. profiles/default.toml is the same text.
 const std::string& embedded_default_profile();
+/// Name used as RunProfile::source for the embedded default.
+inline constexpr const char* kEmbeddedProfileName = "<embedded>";
+
+/// An InputError about `dotted_key` of `profile`, located where the key was given (or at
+/// its section, or the profile file itself when neither was given).
+InputError profile_error(const RunProfile& profile, const std::string& dotted_key,
+                         const std::string& what);
+
+/// The profile with every default filled in and "lammps-default" resolved, paths absolute:
+/// itself a valid profile that runs the same simulation (`dstmd profile show`).
+std::string resolved_profile_toml(const RunProfile& profile);
+
+/// Dotted keys whose values differ between two profile texts (as RunProfile::text), keys in
+/// `ignored` excepted; integers and floats compare by value. Throws InputError naming the
+/// text's name if a text is not valid TOML.
+std::vector<std::string> profile_differences(const std::string& text_a, const std::string& name_a,
+                                             const std::string& text_b, const std::string& name_b,
+                                             const std::vector<std::string>& ignored);
 
 }  // namespace dstmd
