@@ -49,4 +49,23 @@ struct DumpFrame {
 /// Reads every frame of a LAMMPS custom dump (orthogonal or triclinic header).
 std::vector<DumpFrame> read_lammps_dump(const std::string& path);
 
+/// How far a particle state is from a LAMMPS dump frame (validation against LAMMPS).
+/// Particles are matched by id. Both programs wrap only at their own neighbour-list
+/// builds, so a particle may sit in another Lees–Edwards image: with k = round((y - y_ref)
+/// / Ly), y is compared as y - k Ly, x as x - k unfold_offset modulo Lx and vx as
+/// vx - k rate Ly. The deviation of column c is |a - b| / max(|b|, scale_c) with scale_c
+/// the root mean square of the reference column (so values near zero, e.g. the forces on
+/// rattlers, are judged on the column's magnitude).
+struct FrameDeviation {
+  std::map<std::string, double> max_relative;    ///< per column
+  std::map<std::string, std::int64_t> worst_id;  ///< particle with the largest deviation
+  std::size_t unfolded = 0;                      ///< particles found in another image (k != 0)
+  int max_abs_image = 0;                         ///< max |k|
+};
+/// columns: any of x y vx vy omegaz fx fy tqz (all must be in the frame). Throws
+/// std::invalid_argument if the ids of `p` and the frame differ.
+FrameDeviation compare_with_dump_frame(const DumpFrame& reference, const Particles& p, double lx,
+                                       double ly, double unfold_offset, double boundary_velocity,
+                                       const std::vector<std::string>& columns);
+
 }  // namespace dstmd
