@@ -105,14 +105,16 @@ TEST(Packing, DifferentSeedGivesDifferentPacking) {
 }
 
 TEST(Packing, IndependentOfThreadCount) {
+  // N = 600 gives more than one 1024-pair chunk in the parallel contact loop.
   const ContactLaw law;
+  PackingProtocol protocol;
+  protocol.compression_steps = 1000;
+  protocol.relax_damped_steps = 200;
   const int before = omp_get_max_threads();
   omp_set_num_threads(1);
-  const Packing a =
-      prepare_packing(spec(600, 0.8, 5), law, 0.05, InertiaShape::disc, quick_protocol());
+  const Packing a = prepare_packing(spec(600, 0.8, 5), law, 0.05, InertiaShape::disc, protocol);
   omp_set_num_threads(2);
-  const Packing b =
-      prepare_packing(spec(600, 0.8, 5), law, 0.05, InertiaShape::disc, quick_protocol());
+  const Packing b = prepare_packing(spec(600, 0.8, 5), law, 0.05, InertiaShape::disc, protocol);
   omp_set_num_threads(before);
   EXPECT_TRUE(identical(a, b));
 }
