@@ -24,7 +24,19 @@ find_package(fmt REQUIRED)
 # The library: everything in src/ except the command-line entry point.
 file(GLOB DSTMD_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 list(FILTER DSTMD_LIB_SOURCES EXCLUDE REGEX ".*/src/main\\.cpp$")
-add_library(dstmd_lib STATIC ${DSTMD_LIB_SOURCES})
+# Kernels: one translation unit per instruction set, each with its own flags; the choice
+# is made at run time (kernels/contact_kernel_dispatch.cpp).
+set(DSTMD_KERNEL_SOURCES
+  kernels/contact_kernel_dispatch.cpp
+  kernels/contact_kernel_reference.cpp
+  kernels/contact_kernel_sse2.cpp
+  kernels/contact_kernel_avx2.cpp
+  kernels/contact_kernel_avx512.cpp)
+set_source_files_properties(kernels/contact_kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS
+  "-mavx2;-mfma")
+set_source_files_properties(kernels/contact_kernel_avx512.cpp PROPERTIES COMPILE_OPTIONS
+  "-mavx512f;-mavx512dq;-mavx512vl;-mavx512bw;-mavx2;-mfma")
+add_library(dstmd_lib STATIC ${DSTMD_LIB_SOURCES} ${DSTMD_KERNEL_SOURCES})
 set_target_properties(dstmd_lib PROPERTIES OUTPUT_NAME dstmd POSITION_INDEPENDENT_CODE ON)
 target_include_directories(dstmd_lib PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}/kernels)

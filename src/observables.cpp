@@ -145,6 +145,7 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   g.dissipation_normal = dn;
   g.dissipation_tangential = dt;
   g.dissipation_sliding = -wt - (spring_change_ - discarded_) / dt_step_ - dt;
+  g.tangential_spring_energy_change = spring_change_ - discarded_;
   g.torque_mean = n > 0 ? torque / static_cast<double>(n) : 0.0;
   return g;
 }

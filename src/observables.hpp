@@ -46,6 +46,9 @@ struct GlobalObservables {
   /// history onto the rotated contact plane, histories discarded at separation. It is
   /// -F_t.v_t - dU_t/dt - tangential dashpot, U_t = kt |xi|^2 / 2 summed over contacts.
   double dissipation_sliding = 0;
+  /// Change of the tangential spring energy over the last step (interval quantity; the
+  /// powers above are point values at this step). dissipation_sliding contains -it/dt.
+  double tangential_spring_energy_change = 0;
   double torque_mean = 0;               ///< (1/N) sum_i tau_i
 };
 

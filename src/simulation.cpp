@@ -14,6 +14,8 @@ Simulation::Simulation(Particles particles, LeesEdwardsBox box, EngineSettings s
       step_(start_step) {
   if (!(settings_.dt > 0.0)) throw std::invalid_argument("time step must be positive");
   particles_.update_integration_factors(settings_.dt, settings_.inertia);
+  update_kernel_ = select_contact_kernel(settings_.kernel, true, false);
+  setup_kernel_ = select_contact_kernel(settings_.kernel, false, false);
 }
 
 void Simulation::setup() {

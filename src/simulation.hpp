@@ -10,6 +10,7 @@
 
 #include <cstdint>
 
+#include "contact_kernel_dispatch.hpp"
 #include "contact_kernel_scalar.hpp"
 #include "contact_law.hpp"
 #include "lees_edwards_box.hpp"
@@ -29,6 +30,9 @@ struct EngineSettings {
   /// Drag f -= viscous_damping * v on every particle (LAMMPS fix viscous), applied after
   /// the contact forces; 0 for shear runs, used by packing preparation.
   double viscous_damping = 0.0;
+  /// Contact kernel: automatic picks the widest vector kernel the CPU runs; reference is the
+  /// scalar kernel in LAMMPS's operation order (bitwise LAMMPS arithmetic).
+  KernelIsa kernel = KernelIsa::automatic;
 };
 
 class Simulation {
@@ -118,6 +122,8 @@ class Simulation {
   EngineSettings settings_;
   NeighbourSearch search_;
   VerletList list_;
+  ContactKernelFn update_kernel_ = nullptr, setup_kernel_ = nullptr;
+  ContactSampleBuffer samples_;
   std::int64_t step_ = 0;
   std::int64_t crossings_ = 0;
   double wrap_energy_ = 0.0;
@@ -140,17 +146,20 @@ void Simulation::evaluate_forces(Hook& hook) {
   const PairView pairs = list_.view();
   const std::size_t npairs = list_.size();
   if constexpr (Hook::enabled) {
-    contact_forces_scalar<UpdateHistory>(pv, pairs, 0, npairs, shifts, settings_.law,
-                                         settings_.dt, hook);
+    // Sampling step: the same kernel records every contact, then the hook sees them.
+    samples_.clear();
+    select_contact_kernel(settings_.kernel, UpdateHistory, true)(
+        pv, pairs, 0, npairs, shifts, settings_.law, settings_.dt, &samples_);
+    samples_.replay(hook);
   } else {
-    const std::int64_t chunks = static_cast<std::int64_t>((npairs + 1023) / 1024);
+    const ContactKernelFn kernel = UpdateHistory ? update_kernel_ : setup_kernel_;
+    constexpr std::size_t kChunk = 1024;  // a multiple of every vector width
+    const std::int64_t chunks = static_cast<std::int64_t>((npairs + kChunk - 1) / kChunk);
 #pragma omp parallel for schedule(static)
     for (std::int64_t b = 0; b < chunks; ++b) {
-      NoHook none;
-      const std::size_t begin = static_cast<std::size_t>(b) * 1024;
-      const std::size_t end = begin + 1024 < npairs ? begin + 1024 : npairs;
-      contact_forces_scalar<UpdateHistory>(pv, pairs, begin, end, shifts, settings_.law,
-                                           settings_.dt, none);
+      const std::size_t begin = static_cast<std::size_t>(b) * kChunk;
+      const std::size_t end = begin + kChunk < npairs ? begin + kChunk : npairs;
+      kernel(pv, pairs, begin, end, shifts, settings_.law, settings_.dt, nullptr);
     }
   }
   reduce();

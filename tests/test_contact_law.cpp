@@ -113,6 +113,7 @@ struct LastSample {
     s = c;
     ++calls;
   }
+  void separation(const SeparationSample&) {}
 };
 
 TEST(TangentialForce, StickingContactIsALinearSpringPlusDashpot) {

@@ -1,0 +1,45 @@
+// One full time step, paper parameters, phi = 0.81, rate 1e-5, dt 0.05, hooks off.
+// Counter ns_per_particle_step is wall time per particle per step.
+#include <benchmark/benchmark.h>
+#include <omp.h>
+
+#include "bench_scene.hpp"
+
+namespace {
+
+void BM_Step(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  const int threads = static_cast<int>(state.range(1));
+  omp_set_num_threads(threads);
+  dstmd::Simulation sim = dstmd::bench::sheared(n, 1e-5);
+  sim.run(100);  // warm up: setup, first rebuild, caches
+  const std::int64_t builds0 = sim.neighbour_search().builds();
+  for (auto _ : state) sim.step();
+  const double steps = static_cast<double>(state.iterations());
+  state.counters["N"] = static_cast<double>(n);
+  state.counters["threads"] = threads;
+  state.counters["ns_per_particle_step"] =
+      benchmark::Counter(steps * static_cast<double>(n) * 1e-9,
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["steps_per_rebuild"] =
+      steps / std::max<double>(1.0, static_cast<double>(sim.neighbour_search().builds() - builds0));
+  state.counters["pairs_per_particle"] =
+      static_cast<double>(sim.verlet_list().size()) / static_cast<double>(n);
+}
+
+BENCHMARK(BM_Step)
+    ->ArgNames({"N", "threads"})
+    ->Args({1024, 1})
+    ->Args({1024, 2})
+    ->Args({16384, 1})
+    ->Args({16384, 2})
+    ->Args({262144, 1})
+    ->Args({262144, 2})
+    ->Args({1048576, 1})
+    ->Args({1048576, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
+
+}  // namespace
+
+BENCHMARK_MAIN();
