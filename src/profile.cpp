@@ -24,6 +24,7 @@
 #include <sstream>
 #include <toml.hpp>
 
+#include "contact_kernel_dispatch.hpp"
 #include "lammps_dump.hpp"
 
 namespace dstmd {
@@ -49,7 +50,7 @@ const std::vector<SectionSchema>& schema() {
        {"lammps_data", "n", "phi", "size_ratio", "small_fraction", "small_radius", "seed",
         "aspect"}},
       {"contact", {"kn", "kt", "gamma_n", "gamma_t", "mu", "dampflag", "damping"}},
-      {"integrate", {"dt", "inertia"}},
+      {"integrate", {"dt", "inertia", "kernel"}},
       {"shear", {"rate"}},
       {"neighbour", {"skin", "sort_every"}},
       {"run", {"steps", "threads"}},
@@ -726,6 +727,14 @@ void Validator::run(const Value& doc) {
   out_.inertia = choice(integ, "integrate", "inertia", "disc", {"disc", "sphere"}) == "disc"
                      ? InertiaShape::disc
                      : InertiaShape::sphere;
+  // Contact kernel (kernels/contact_kernel_dispatch.hpp): "auto" = widest vector kernel
+  // this CPU runs; "reference" = the scalar kernel in LAMMPS's operation order.
+  out_.kernel = parse_isa(choice(integ, "integrate", "kernel", "auto",
+                                 {"auto", "reference", "sse2", "avx2", "avx512"}));
+  if (!isa_available(out_.kernel))
+    fail(*get(integ, "integrate", "kernel"), "integrate.kernel",
+         std::string("this CPU cannot run the ") + isa_name(out_.kernel) +
+             " kernel (use \"auto\")");
   out_.rate = number(lookup(doc, "shear"), "shear", "rate", out_.rate, kAnyFinite);
   const Value* nb = lookup(doc, "neighbour");
   out_.skin = number(nb, "neighbour", "skin", out_.skin, kPositive);

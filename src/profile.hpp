@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "contact_kernel_dispatch.hpp"
 #include "contact_law.hpp"
 #include "input_error.hpp"
 #include "particles.hpp"
@@ -73,6 +74,7 @@ struct RunProfile {
   // [integrate]
   double dt = 0.05;               ///< > 0
   InertiaShape inertia = InertiaShape::disc;
+  KernelIsa kernel = KernelIsa::automatic;  ///< [integrate] kernel
   // [shear]
   double rate = 0.0;              ///< true strain rate, any real (0 allowed)
   // [neighbour]

@@ -239,6 +239,7 @@ EngineSettings engine_settings(const RunProfile& p) {
   s.neighbours.skin = p.skin;
   s.neighbours.sort_every = p.sort_every;
   s.viscous_damping = 0.0;
+  s.kernel = p.kernel;
   return s;
 }
 
@@ -344,10 +345,11 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
         "velocity {:g}), dt = {:g}\n",
         n, box.lx(), box.ly(), area_fraction(sim->particles(), box.area()), box.shear_rate(),
         box.boundary_velocity(), box.dt());
-    *log << fmt::format("steps {} .. {} ({} steps, true strain {:g}), {} OpenMP thread(s)\n",
-                        sim->step_count(), last_step, last_step - sim->step_count(),
-                        box.shear_rate() * box.dt() * static_cast<double>(p.steps),
-                        omp_get_max_threads());
+    *log << fmt::format(
+        "steps {} .. {} ({} steps, true strain {:g}), {} OpenMP thread(s), {} contact kernel\n",
+        sim->step_count(), last_step, last_step - sim->step_count(),
+        box.shear_rate() * box.dt() * static_cast<double>(p.steps), omp_get_max_threads(),
+        isa_name(resolve_isa(sim->settings().kernel)));
     for (const OutputFile& o : outputs) *log << fmt::format("output {}: {}\n", o.key, o.path);
     log->flush();
   }
