@@ -26,7 +26,9 @@
 //     BOX_  lx ly rate dt origin_offset (f64), origin_step (i64)
 //     ENGN  kn kt gamma_n gamma_t mu (f64), tangential_damping, mass_weighted (u8),
 //           inertia (u8: 0 disc, 1 sphere), dt skin (f64), rebuild_every_step (u8),
-//           sort_every (i32), viscous_damping (f64)
+//           sort_every (i32), viscous_damping (f64), kernel as configured and kernel
+//           resolved by the writer (u8 each: 0 automatic, 1 reference, 2 sse2, 3 avx2,
+//           4 avx512)
 //     PART  u64 n; id[n] (i64), type[n] (i32), radius mass x y vx vy omega fx fy torque
 //           (each f64[n])
 //     LIST  u64 pairs; i[pairs] j[pairs] (i32), shift[pairs] (u8), history_x history_y
@@ -112,6 +114,22 @@ class Writer {
   std::size_t section_start_ = 0;
 };
 
+std::uint8_t kernel_code(KernelIsa isa) {
+  switch (isa) {
+    case KernelIsa::automatic:
+      return 0;
+    case KernelIsa::reference:
+      return 1;
+    case KernelIsa::sse2:
+      return 2;
+    case KernelIsa::avx2:
+      return 3;
+    case KernelIsa::avx512:
+      return 4;
+  }
+  throw std::logic_error("kernel_code: unknown KernelIsa");
+}
+
 std::vector<std::uint8_t> encode(const Simulation& sim, const std::string& profile_text) {
   const Simulation::Snapshot s = sim.snapshot();
   const LeesEdwardsBox& box = sim.box();
@@ -150,6 +168,8 @@ std::vector<std::uint8_t> encode(const Simulation& sim, const std::string& profi
   w.boolean(es.neighbours.rebuild_every_step);
   w.i32(es.neighbours.sort_every);
   w.f64(es.viscous_damping);
+  w.u8(kernel_code(es.kernel));
+  w.u8(kernel_code(resolve_isa(es.kernel)));
   w.end_section();
 
   const Particles& p = s.particles;
@@ -283,6 +303,24 @@ class Reader {
   const std::uint8_t* end_;
 };
 
+// Fixed codes, independent of the enum's order in contact_kernel_dispatch.hpp.
+KernelIsa kernel_from_code(const Reader& r, std::uint8_t code) {
+  switch (code) {
+    case 0:
+      return KernelIsa::automatic;
+    case 1:
+      return KernelIsa::reference;
+    case 2:
+      return KernelIsa::sse2;
+    case 3:
+      return KernelIsa::avx2;
+    case 4:
+      return KernelIsa::avx512;
+    default:
+      r.fail("unknown contact kernel code " + std::to_string(code));
+  }
+}
+
 CheckpointContent decode(const std::string& file, const std::vector<std::uint8_t>& bytes) {
   auto error = [&](const std::string& what) { return InputError(file, 0, "", what); };
   if (bytes.size() < sizeof kMagic || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0)
@@ -345,6 +383,9 @@ CheckpointContent decode(const std::string& file, const std::vector<std::uint8_t
     es.neighbours.rebuild_every_step = r.boolean("rebuild_every_step");
     es.neighbours.sort_every = r.i32();
     es.viscous_damping = r.f64();
+    es.kernel = kernel_from_code(r, r.u8());
+    out.kernel_used = kernel_from_code(r, r.u8());
+    if (out.kernel_used == KernelIsa::automatic) r.fail("the resolved kernel is 'automatic'");
     if (!(es.dt > 0.0)) r.fail("dt must be positive");
   }
   r.end_section(end, "ENGN");

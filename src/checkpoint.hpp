@@ -19,8 +19,11 @@ inline constexpr std::uint32_t kCheckpointVersion = 1;
 struct CheckpointContent {
   std::string profile_text;
   LeesEdwardsBox box;
-  EngineSettings settings;
+  EngineSettings settings;  ///< settings.kernel as configured (automatic stays automatic)
   Simulation::Snapshot snapshot;
+  /// The instruction set the writing run's kernel resolved to. A resumed run continues bit
+  /// for bit only if resolve_isa(settings.kernel) gives the same one on this CPU.
+  KernelIsa kernel_used = KernelIsa::reference;
 };
 
 /// Throws std::runtime_error naming `path` if it cannot be written; a checkpoint already at

@@ -143,6 +143,9 @@ Packing prepare_packing(const PackingSpec& spec, const ContactLaw& law, double d
   }
 
   EngineSettings settings;
+  // The vector kernels round differently per instruction set (fused multiply-adds): only
+  // the scalar reference kernel gives the same packing on every CPU.
+  settings.kernel = KernelIsa::reference;
   settings.law = prep_law;
   settings.inertia = inertia;
   settings.dt = dt;

@@ -212,6 +212,7 @@ TEST(Checkpoint, ResumeAfterShearRateChangeAndWithDrag) {
     es.viscous_damping = 0.01;
     es.inertia = InertiaShape::sphere;
     es.law.mass_weighted_damping = false;
+    es.kernel = KernelIsa::reference;  // an explicit choice survives the checkpoint
     return Simulation(std::move(p), LeesEdwardsBox(pk.lx, pk.ly, kRate, 0.05, 1.25, -7), es, 13);
   };
   Simulation a = scene(), b = scene();
@@ -224,6 +225,7 @@ TEST(Checkpoint, ResumeAfterShearRateChangeAndWithDrag) {
   Simulation c = restore_simulation(read_checkpoint(path));
   EXPECT_EQ(c.box().origin_step(), b.box().origin_step());
   EXPECT_EQ(c.box().origin_offset(), b.box().origin_offset());
+  EXPECT_EQ(c.settings().kernel, KernelIsa::reference);
   a.run(300);
   c.run(300);
   expect_bitwise_equal(a, c);
@@ -262,6 +264,8 @@ TEST(Checkpoint, ContentRoundTrip) {
   EXPECT_EQ(e.neighbours.rebuild_every_step, f.neighbours.rebuild_every_step);
   EXPECT_EQ(e.neighbours.sort_every, f.neighbours.sort_every);
   EXPECT_EQ(e.viscous_damping, f.viscous_damping);
+  EXPECT_EQ(e.kernel, f.kernel);
+  EXPECT_EQ(c.kernel_used, resolve_isa(f.kernel));
   EXPECT_EQ(c.snapshot.step, 50);
   EXPECT_EQ(c.snapshot.particles.size(), 400u);
   // Padded tail recreated by resize.
