@@ -39,6 +39,9 @@ struct PairView {
   double* force_x;    ///< force on i (j gets minus this)
   double* force_y;
   double* torque_unit;  ///< (r_ij x F_t)_z / r; torque on a particle is -R * this
+  /// m_i m_j / (m_i + m_j) per pair, computed at list build (read by the vector kernels;
+  /// the reference kernel recomputes it in LAMMPS's place and order, to the same value).
+  const double* effective_mass = nullptr;
 };
 
 /// Analysis hook that does nothing: the compiler removes every trace of it.

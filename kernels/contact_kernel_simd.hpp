@@ -2,10 +2,11 @@
 // W pairs at a time, for one instruction set A (instantiated once per architecture in its
 // own translation unit, see contact_kernel_dispatch.hpp).
 //
-// Differences to the scalar reference, all at the level of rounding: one square root and
-// one division per pair (rinv = 1/sqrt(r^2), r = r^2 rinv, 1/r^2 = rinv^2), fused
-// multiply-adds, the Coulomb test on squared magnitudes and one division for the cap ratio,
-// 1/kt precomputed. Tests compare it with the reference in ulps of the force scale.
+// Differences to the scalar reference, all at the level of rounding: one reciprocal square
+// root per pair (rinv = 1/sqrt(r^2), r = r^2 rinv, 1/r^2 = rinv^2; on AVX-512 an estimate
+// refined by Newton steps), fused multiply-adds, the Coulomb test on squared magnitudes
+// with one reciprocal square root for the cap ratio (computed only if a lane slides), 1/kt
+// and m_eff precomputed. Tests compare it with the reference in ulps of the force scale.
 //
 // Particle data are gathered by index (Zen 4 gathers are slow; see bench/RESULTS.md for
 // the measured alternatives).
@@ -21,40 +22,132 @@
 
 namespace dstmd {
 
+/// Gather of W doubles by W int32 particle indices. The generic version goes through
+/// scalar loads; AVX2 and AVX-512 use the hardware gathers with 32-bit indices (no index
+/// widening). The specialisations exist only in translation units compiled for them.
+template <class A>
+struct IndexGather {
+  using B = xsimd::batch<double, A>;
+  static constexpr std::size_t W = B::size;
+  alignas(64) std::int32_t idx[W];
+  void load(const std::int32_t* p, std::size_t valid) {
+    for (std::size_t l = 0; l < W; ++l) idx[l] = l < valid ? p[l] : 0;
+  }
+  B gather(const double* base) const {
+    alignas(64) double v[W];
+    for (std::size_t l = 0; l < W; ++l) v[l] = base[idx[l]];
+    return B::load_aligned(v);
+  }
+};
+
+#if defined(__AVX512F__)
+template <>
+struct IndexGather<xsimd::avx512f> {
+  __m256i idx;
+  void load(const std::int32_t* p, std::size_t valid) {
+    if (valid == 8) {
+      idx = _mm256_load_si256(reinterpret_cast<const __m256i*>(p));
+    } else {
+      alignas(32) std::int32_t t[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+      for (std::size_t l = 0; l < valid; ++l) t[l] = p[l];
+      idx = _mm256_load_si256(reinterpret_cast<const __m256i*>(t));
+    }
+  }
+  xsimd::batch<double, xsimd::avx512f> gather(const double* base) const {
+    return _mm512_i32gather_pd(idx, base, 8);
+  }
+};
+#endif
+
+#if defined(__AVX2__)
+template <>
+struct IndexGather<xsimd::fma3<xsimd::avx2>> {
+  __m128i idx;
+  void load(const std::int32_t* p, std::size_t valid) {
+    if (valid == 4) {
+      idx = _mm_load_si128(reinterpret_cast<const __m128i*>(p));
+    } else {
+      alignas(16) std::int32_t t[4] = {0, 0, 0, 0};
+      for (std::size_t l = 0; l < valid; ++l) t[l] = p[l];
+      idx = _mm_load_si128(reinterpret_cast<const __m128i*>(t));
+    }
+  }
+  xsimd::batch<double, xsimd::fma3<xsimd::avx2>> gather(const double* base) const {
+    return _mm256_i32gather_pd(base, idx, 8);
+  }
+};
+#endif
+
+/// 1/sqrt(x) for x > 0. Generic: a square root and a division (each correctly rounded).
+template <class A>
+inline xsimd::batch<double, A> reciprocal_sqrt(const xsimd::batch<double, A>& x) {
+  return xsimd::batch<double, A>(1.0) / xsimd::sqrt(x);
+}
+
+#if defined(__AVX512F__)
+/// AVX-512: the 14-bit estimate refined by two Newton steps, y <- y (3 - x y^2) / 2: the
+/// relative error falls from 2^-14 to below 2^-53 before rounding (a few ulp in all),
+/// at a fraction of the cost of vsqrtpd + vdivpd.
+template <>
+inline xsimd::batch<double, xsimd::avx512f> reciprocal_sqrt<xsimd::avx512f>(
+    const xsimd::batch<double, xsimd::avx512f>& x) {
+  using B = xsimd::batch<double, xsimd::avx512f>;
+  const B half(0.5), three(3.0);
+  B y = _mm512_rsqrt14_pd(x);
+  y = half * y * xsimd::fnma(x * y, y, three);
+  y = half * y * xsimd::fnma(x * y, y, three);
+  return y;
+}
+#endif
+
+/// Store the first `valid` lanes: a full aligned store, or lane by lane for the last,
+/// partial batch so that pairs at and after `end` are never written.
+template <class B>
+inline void store_lanes(const B& v, double* out, std::size_t valid) {
+  if (valid == B::size) {
+    v.store_aligned(out);
+  } else {
+    alignas(64) double t[B::size];
+    v.store_aligned(t);
+    for (std::size_t l = 0; l < valid; ++l) out[l] = t[l];
+  }
+}
+
 template <class A, bool UpdateHistory, bool Record>
 void contact_forces_simd(const ParticleView& p, const PairView& pairs, std::size_t begin,
                          std::size_t end, const ShiftTable& shifts, const ContactLaw& law,
                          double dt, ContactSampleBuffer* samples) {
   using B = xsimd::batch<double, A>;
-  using BI = xsimd::batch<std::int64_t, A>;
   constexpr std::size_t W = B::size;
   const B kn(law.kn), kt(law.kt), inv_kt(1.0 / law.kt), gamman(law.gamma_n);
   const B gammat(law.effective_gamma_t()), xmu(law.mu), vdt(dt), zero(0.0), one(1.0);
   const bool weighted = law.mass_weighted_damping;
 
   // begin is a multiple of W (callers split work in chunks of 1024 pairs); the last batch
-  // is masked: its lanes past `end` read pair 0-0 padding and are zeroed like non-contacts.
+  // is masked: its lanes past `end` compute on index 0 and are never stored.
   alignas(64) double lane_index[W];
   for (std::size_t l = 0; l < W; ++l) lane_index[l] = static_cast<double>(l);
   const B lanes = B::load_aligned(lane_index);
   for (std::size_t c = begin; c < end; c += W) {
     const std::size_t valid = end - c < W ? end - c : W;
-    alignas(64) std::int64_t ii[W], jj[W], kk[W];
-    for (std::size_t l = 0; l < W; ++l) {
-      ii[l] = l < valid ? pairs.i[c + l] : 0;
-      jj[l] = l < valid ? pairs.j[c + l] : 0;
-      kk[l] = l < valid ? pairs.shift[c + l] : 0;
+    IndexGather<A> bi, bj, bk;
+    bi.load(pairs.i + c, valid);
+    bj.load(pairs.j + c, valid);
+    {
+      alignas(64) std::int32_t kk[W];
+      for (std::size_t l = 0; l < W; ++l) kk[l] = l < valid ? pairs.shift[c + l] : 0;
+      bk.load(kk, W);
     }
-    const BI bi = BI::load_aligned(ii), bj = BI::load_aligned(jj), bk = BI::load_aligned(kk);
-    const B xi = B::gather(p.x, bi), yi = B::gather(p.y, bi);
-    const B xj = B::gather(p.x, bj), yj = B::gather(p.y, bj);
-    const B sx = B::gather(shifts.x, bk), sy = B::gather(shifts.y, bk);
+    const B xi = bi.gather(p.x), yi = bi.gather(p.y);
+    const B xj = bj.gather(p.x), yj = bj.gather(p.y);
+    const B sx = bk.gather(shifts.x), sy = bk.gather(shifts.y);
     const B delx = xi - (xj + sx);
     const B dely = yi - (yj + sy);
     const B rsq = delx * delx + dely * dely;
-    const B radi = B::gather(p.radius, bi), radj = B::gather(p.radius, bj);
+    const B radi = bi.gather(p.radius), radj = bj.gather(p.radius);
     const B radsum = radi + radj;
-    const auto touch = (rsq < radsum * radsum) && (lanes < B(static_cast<double>(valid)));
+    auto touch = rsq < radsum * radsum;
+    if (valid < W) touch = touch && (lanes < B(static_cast<double>(valid)));
     const B hx_old = B::load_aligned(pairs.history_x + c);
     const B hy_old = B::load_aligned(pairs.history_y + c);
     if (xsimd::none(touch)) {
@@ -64,33 +157,27 @@ void contact_forces_simd(const ParticleView& p, const PairView& pairs, std::size
         hy_old.store_aligned(v.xi_old_y);
         record_lanes(pairs, c, valid, v, law, samples);
       }
-      zero.store_aligned(pairs.history_x + c);
-      zero.store_aligned(pairs.history_y + c);
-      zero.store_aligned(pairs.force_x + c);
-      zero.store_aligned(pairs.force_y + c);
-      zero.store_aligned(pairs.torque_unit + c);
+      for (double* out : {pairs.history_x, pairs.history_y, pairs.force_x, pairs.force_y,
+                          pairs.torque_unit})
+        store_lanes(zero, out + c, valid);
       continue;
     }
     // Non-touching lanes compute with a harmless r^2 = 1 and are zeroed at the end.
     const B rsq_safe = xsimd::select(touch, rsq, one);
-    const B rinv = one / xsimd::sqrt(rsq_safe);
+    const B rinv = reciprocal_sqrt<A>(rsq_safe);
     const B r = rsq_safe * rinv;
     const B rsqinv = rinv * rinv;
 
-    const B svx = B::gather(shifts.vx, bk);
-    const B vr1 = B::gather(p.vx, bi) - (B::gather(p.vx, bj) + svx);
-    const B vr2 = B::gather(p.vy, bi) - B::gather(p.vy, bj);
+    const B svx = bk.gather(shifts.vx);
+    const B vr1 = bi.gather(p.vx) - (bj.gather(p.vx) + svx);
+    const B vr2 = bi.gather(p.vy) - bj.gather(p.vy);
     const B vnnr = xsimd::fma(vr1, delx, vr2 * dely);
     const B vn_scaled = vnnr * rsqinv;
     const B vt1 = xsimd::fnma(delx, vn_scaled, vr1);  // vr1 - delx vnnr / r^2
     const B vt2 = xsimd::fnma(dely, vn_scaled, vr2);
-    const B wr3 = xsimd::fma(radi, B::gather(p.omega, bi), radj * B::gather(p.omega, bj)) * rinv;
+    const B wr3 = xsimd::fma(radi, bi.gather(p.omega), radj * bj.gather(p.omega)) * rinv;
 
-    B meff = one;
-    if (weighted) {
-      const B mi = B::gather(p.mass, bi), mj = B::gather(p.mass, bj);
-      meff = mi * mj / (mi + mj);
-    }
+    const B meff = weighted ? B::load_aligned(pairs.effective_mass + c) : one;
     const B ccel = kn * (radsum - r) * rinv - meff * gamman * vn_scaled;
 
     const B vtr1 = xsimd::fma(dely, wr3, vt1);
@@ -114,24 +201,26 @@ void contact_forces_simd(const ParticleView& p, const PairView& pairs, std::size
     const B fs_sq = xsimd::fma(fs1, fs1, fs2 * fs2);
     const B fn = xmu * xsimd::abs(ccel * r);
     const auto sliding = touch && (fs_sq > fn * fn);
-    // Coulomb cap: scale to mu |F_n| and reset the history (SPEC.md section 1); a zero
-    // history leaves a zero tangential force, as in LAMMPS.
-    const B ratio = fn / xsimd::sqrt(xsimd::select(sliding, fs_sq, one));
-    const B c1 = damp_t * vtr1 * inv_kt, c2 = damp_t * vtr2 * inv_kt;
-    const auto reset = sliding && (shrmag2 != zero);
-    s1 = xsimd::select(reset, xsimd::fms(ratio, s1 + c1, c1), s1);
-    s2 = xsimd::select(reset, xsimd::fms(ratio, s2 + c2, c2), s2);
-    fs1 = xsimd::select(sliding, xsimd::select(reset, fs1 * ratio, zero), fs1);
-    fs2 = xsimd::select(sliding, xsimd::select(reset, fs2 * ratio, zero), fs2);
+    if (xsimd::any(sliding)) {
+      // Coulomb cap: scale to mu |F_n| and reset the history (SPEC.md section 1); a zero
+      // history leaves a zero tangential force, as in LAMMPS.
+      const B ratio = fn * reciprocal_sqrt<A>(xsimd::select(sliding, fs_sq, one));
+      const B c1 = damp_t * vtr1 * inv_kt, c2 = damp_t * vtr2 * inv_kt;
+      const auto reset = sliding && (shrmag2 != zero);
+      s1 = xsimd::select(reset, xsimd::fms(ratio, s1 + c1, c1), s1);
+      s2 = xsimd::select(reset, xsimd::fms(ratio, s2 + c2, c2), s2);
+      fs1 = xsimd::select(sliding, xsimd::select(reset, fs1 * ratio, zero), fs1);
+      fs2 = xsimd::select(sliding, xsimd::select(reset, fs2 * ratio, zero), fs2);
+    }
 
     const B fx = xsimd::fma(delx, ccel, fs1);
     const B fy = xsimd::fma(dely, ccel, fs2);
     const B tor3 = rinv * xsimd::fms(delx, fs2, dely * fs1);
-    xsimd::select(touch, s1, zero).store_aligned(pairs.history_x + c);
-    xsimd::select(touch, s2, zero).store_aligned(pairs.history_y + c);
-    xsimd::select(touch, fx, zero).store_aligned(pairs.force_x + c);
-    xsimd::select(touch, fy, zero).store_aligned(pairs.force_y + c);
-    xsimd::select(touch, tor3, zero).store_aligned(pairs.torque_unit + c);
+    store_lanes(xsimd::select(touch, s1, zero), pairs.history_x + c, valid);
+    store_lanes(xsimd::select(touch, s2, zero), pairs.history_y + c, valid);
+    store_lanes(xsimd::select(touch, fx, zero), pairs.force_x + c, valid);
+    store_lanes(xsimd::select(touch, fy, zero), pairs.force_y + c, valid);
+    store_lanes(xsimd::select(touch, tor3, zero), pairs.torque_unit + c, valid);
 
     if constexpr (Record) {
       LaneValues<W> v;

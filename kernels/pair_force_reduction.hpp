@@ -25,13 +25,10 @@ inline void reduce_pair_forces(const PairRecordView& r, const double* radius, do
     for (std::uint32_t e = r.incident_start[a]; e < r.incident_start[a + 1]; ++e) {
       const std::uint32_t entry = r.incident[e];
       const std::size_t c = entry >> 1;
-      if (entry & 1u) {
-        sx -= r.force_x[c];
-        sy -= r.force_y[c];
-      } else {
-        sx += r.force_x[c];
-        sy += r.force_y[c];
-      }
+      // Branch-free: the side bit is unpredictable. s + (-1 * f) is exactly s - f.
+      const double sign = 1.0 - 2.0 * static_cast<double>(entry & 1u);
+      sx += sign * r.force_x[c];
+      sy += sign * r.force_y[c];
       st -= ra * r.torque_unit[c];
     }
     fx[a] = sx;

@@ -95,6 +95,8 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
     list.history_y[c] = h.y;
   }
 
+  list.update_effective_mass(p.mass.data());
+
   // 5. Incident pairs per particle, ordered by partner id (then shift).
   list.incident_start.assign(n + 1, 0);
   for (std::size_t c = 0; c < list.size(); ++c) {

@@ -19,6 +19,8 @@ struct VerletList {
   aligned_vector<double> history_x, history_y;
   // Force records written by the contact kernel at every force evaluation.
   aligned_vector<double> force_x, force_y, torque_unit;
+  // m_i m_j / (m_i + m_j): derived from the masses at every build (and after a restore).
+  aligned_vector<double> effective_mass;
   // Pairs incident on each particle, as (pair << 1) | side with side 0 for i, 1 for j,
   // ordered by the partner's id: forces are summed in an order that depends neither on
   // list rebuilds, particle re-sorting nor thread count.
@@ -30,8 +32,11 @@ struct VerletList {
   void resize(std::size_t n);
   PairView view() {
     return PairView{i.data(),         j.data(),       shift.data(),       history_x.data(),
-                    history_y.data(), force_x.data(), force_y.data(), torque_unit.data()};
+                    history_y.data(), force_x.data(), force_y.data(), torque_unit.data(),
+                    effective_mass.data()};
   }
+  /// Recompute effective_mass from the particle masses (same formula and order as LAMMPS).
+  void update_effective_mass(const double* mass);
   /// Heap bytes held by the list.
   std::size_t bytes() const;
 
