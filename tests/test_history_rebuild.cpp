@@ -21,9 +21,13 @@ struct Outcome {
   std::size_t sliding_or_stuck = 0;
 };
 
-Outcome run(double rate, int steps, bool every_step, int sort_every, double v, int threads = 1) {
-  static const auto base = test::relaxed_scene(20, 20, 1.15, 0.0, 0.0, 3);
-  auto scene = base;
+Outcome run(double rate, int steps, bool every_step, int sort_every, double v, int threads = 1,
+            int lattice = 20) {
+  static const auto small = test::relaxed_scene(20, 20, 1.15, 0.0, 0.0, 3);
+  // 64 x 64 disks: ~9500 pairs, i.e. many 1024-pair kernel chunks and several particle
+  // chunks, so two threads really split the work.
+  static const auto large = test::relaxed_scene(64, 64, 1.15, 0.0, 0.0, 3, 1500);
+  auto scene = lattice == 20 ? small : large;
   for (std::size_t a = 0; a < scene.particles.size(); ++a) {
     // Deterministic small velocities.
     scene.particles.vx[a] = v * std::sin(1.3 * a);
@@ -104,8 +108,9 @@ TEST(HistoryMigration, WithBoundaryCrossingsTrajectoriesAgreeTo1e9Relative) {
 }
 
 TEST(Threads, OneAndTwoThreadsGiveBitwiseIdenticalTrajectories) {
-  const Outcome one = run(2e-3, 500, false, 2, 2e-3, 1);
-  const Outcome two = run(2e-3, 500, false, 2, 2e-3, 2);
+  const Outcome one = run(2e-3, 300, false, 2, 2e-3, 1, 64);
+  const Outcome two = run(2e-3, 300, false, 2, 2e-3, 2, 64);
+  ASSERT_GT(one.by_id.size(), 4000u);
   EXPECT_TRUE(bitwise_equal(one, two));
 }
 
