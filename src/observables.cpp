@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "input_error.hpp"
+#include "strip_stress.hpp"
 
 namespace dstmd {
 
@@ -30,41 +31,11 @@ namespace {
 
 Tensor2 scaled(const Tensor2& t, double f) { return {f * t.xx, f * t.xy, f * t.yx, f * t.yy}; }
 
-/// Mean-flow profile U(y) from strips of width ~2 R_max (SPEC.md section 5): mass-weighted
-/// strip means of (vx, vy), with particles outside [0, Ly) mapped through the
-/// Lees–Edwards image rule first.
-struct StripProfile {
-  int n = 1;
-  double width = 0;
-  std::vector<double> ux, uy;
-};
-
-StripProfile mean_flow(const Particles& p, const LeesEdwardsBox& box) {
+/// Largest radius: the mean flow is measured in strips of width 2 R_max (SPEC.md section 5).
+double max_radius(const Particles& p) {
   double rmax = 0;
   for (std::size_t a = 0; a < p.size(); ++a) rmax = std::max(rmax, p.radius[a]);
-  StripProfile s;
-  s.n = std::max(1, static_cast<int>(std::lround(box.ly() / (2.0 * rmax))));
-  s.width = box.ly() / s.n;
-  std::vector<double> mass(s.n, 0.0);
-  s.ux.assign(s.n, 0.0);
-  s.uy.assign(s.n, 0.0);
-  for (std::size_t a = 0; a < p.size(); ++a) {
-    double y = p.y[a], vx = p.vx[a];
-    const double k = std::floor(y / box.ly());
-    y -= k * box.ly();
-    vx -= k * box.boundary_velocity();
-    const int strip = std::min(s.n - 1, std::max(0, static_cast<int>(y / s.width)));
-    mass[strip] += p.mass[a];
-    s.ux[strip] += p.mass[a] * vx;
-    s.uy[strip] += p.mass[a] * p.vy[a];
-  }
-  for (int k = 0; k < s.n; ++k) {
-    if (mass[k] > 0) {
-      s.ux[k] /= mass[k];
-      s.uy[k] /= mass[k];
-    }
-  }
-  return s;
+  return rmax;
 }
 
 }  // namespace
@@ -82,7 +53,11 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   g.stress_normal = scaled(sn_, -inv_area);
   g.stress_tangential = scaled(st_, -inv_area);
 
-  const StripProfile flow = mean_flow(p, box);
+  // Mean flow U(y): strip means (src/strip_stress.hpp), particles mapped into the primary
+  // cell by the Lees–Edwards rule.
+  const StripGrid grid(box.lx(), box.ly(), 2.0 * max_radius(p));
+  StripProfile flow;
+  measure_strip_flow(p, box, grid, flow);
   const double c = inertia_factor(sim.settings().inertia);
   Tensor2 kin;
   double ke = 0, kr = 0, tg = 0, torque = 0;
@@ -90,12 +65,9 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
     const double m = p.mass[a];
     ke += 0.5 * m * (p.vx[a] * p.vx[a] + p.vy[a] * p.vy[a]);
     kr += 0.5 * c * m * p.radius[a] * p.radius[a] * p.omega[a] * p.omega[a];
-    double y = p.y[a], vx = p.vx[a];
-    const double k = std::floor(y / box.ly());
-    y -= k * box.ly();
-    vx -= k * box.boundary_velocity();
-    const int strip = std::min(flow.n - 1, std::max(0, static_cast<int>(y / flow.width)));
-    const double ux = vx - flow.ux[strip], uy = p.vy[a] - flow.uy[strip];
+    const PrimaryCellImage img = primary_cell_image(p.y[a], p.vx[a], box.ly(), box.boundary_velocity());
+    const int strip = grid.strip_of(img.y);
+    const double ux = img.vx - flow.mean_vx[strip], uy = p.vy[a] - flow.mean_vy[strip];
     kin.xx += m * ux * ux;
     kin.xy += m * ux * uy;
     kin.yy += m * uy * uy;
