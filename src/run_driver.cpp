@@ -415,7 +415,7 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
       const double t = elapsed();
       const double per_step = t / static_cast<double>(calibration);
       *log << fmt::format(
-                  "calibration: {} steps in {}, {:.0f} ns per particle-step; projected wall "
+                  "calibration: {} steps in {}, {:.3g} ns per particle-step; projected wall "
                   "time {} for {} steps",
                   calibration, format_seconds(t), 1e9 * per_step / static_cast<double>(n),
                   format_seconds(per_step * static_cast<double>(total)), total)
@@ -452,7 +452,7 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
   report.neighbour_builds = sim->neighbour_search().builds();
   if (log) {
     *log << fmt::format(
-                "done: {} steps in {} ({:.0f} ns per particle-step), {} neighbour-list "
+                "done: {} steps in {} ({:.3g} ns per particle-step), {} neighbour-list "
                 "builds",
                 total, format_seconds(loop_seconds), report.ns_per_particle_step,
                 report.neighbour_builds)
