@@ -27,4 +27,46 @@ inline void drift(std::size_t begin, std::size_t end, double dt, const double* v
   }
 }
 
+/// The two largest squared non-affine displacements since the last list build (the skin
+/// criterion of NeighbourSearch needs the two particles that moved most).
+struct DisplacementMaxima {
+  double first = 0.0, second = 0.0;
+  void add(double u2) {
+    if (u2 > second) {
+      if (u2 > first) {
+        second = first;
+        first = u2;
+      } else {
+        second = u2;
+      }
+    }
+  }
+  void merge(const DisplacementMaxima& o) {
+    add(o.first);
+    add(o.second);
+  }
+};
+
+/// First half of a velocity-Verlet step fused in one pass: half kick, drift, and the
+/// non-affine displacement since the list build, u = (x - x0 - gamma y0, y - y0), with gamma
+/// the strain accumulated since the build. x0 may be null (no list yet): no measurement.
+inline void kick_drift(std::size_t begin, std::size_t end, double dt,
+                       const double* half_dt_over_mass, const double* half_dt_over_inertia,
+                       const double* fx, const double* fy, const double* torque, double* vx,
+                       double* vy, double* omega, double* x, double* y, const double* x0,
+                       const double* y0, double gamma, DisplacementMaxima& maxima) {
+  half_kick(begin, end, half_dt_over_mass, half_dt_over_inertia, fx, fy, torque, vx, vy, omega);
+  if (!x0) {
+    drift(begin, end, dt, vx, vy, x, y);
+    return;
+  }
+  for (std::size_t a = begin; a < end; ++a) {
+    x[a] += dt * vx[a];
+    y[a] += dt * vy[a];
+    const double ux = x[a] - x0[a] - gamma * y0[a];
+    const double uy = y[a] - y0[a];
+    maxima.add(ux * ux + uy * uy);
+  }
+}
+
 }  // namespace dstmd

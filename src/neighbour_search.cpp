@@ -134,23 +134,23 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
 bool NeighbourSearch::needs_rebuild(const Particles& p, const LeesEdwardsBox& box,
                                     std::int64_t geometry_step) const {
   if (!state_.built || settings_.rebuild_every_step || state_.x.size() != p.size()) return true;
-  const double gamma = (list_offset(box, geometry_step) - state_.offset) / box.ly();
-  double u1 = 0.0, u2 = 0.0;  // two largest squared non-affine displacements
+  const double gamma = strain_since_build(box, geometry_step);
+  DisplacementMaxima m;
   for (std::size_t a = 0; a < p.size(); ++a) {
     const double ux = p.x[a] - state_.x[a] - gamma * state_.y[a];
     const double uy = p.y[a] - state_.y[a];
-    const double u = ux * ux + uy * uy;
-    if (u > u2) {
-      if (u > u1) {
-        u2 = u1;
-        u1 = u;
-      } else {
-        u2 = u;
-      }
-    }
+    m.add(ux * ux + uy * uy);
   }
+  return needs_rebuild(m, box, geometry_step);
+}
+
+bool NeighbourSearch::needs_rebuild(const DisplacementMaxima& m, const LeesEdwardsBox& box,
+                                    std::int64_t geometry_step) const {
+  if (!state_.built || settings_.rebuild_every_step) return true;
+  const double gamma = strain_since_build(box, geometry_step);
   const double max_cutoff = 2.0 * state_.max_radius + settings_.skin;
-  return std::sqrt(u1) + std::sqrt(u2) + std::fabs(gamma) * max_cutoff >= settings_.skin;
+  return std::sqrt(m.first) + std::sqrt(m.second) + std::fabs(gamma) * max_cutoff >=
+         settings_.skin;
 }
 
 }  // namespace dstmd

@@ -10,6 +10,7 @@
 #include "lees_edwards_box.hpp"
 #include "particles.hpp"
 #include "tangential_history_map.hpp"
+#include "velocity_verlet.hpp"
 #include "verlet_list.hpp"
 
 namespace dstmd {
@@ -43,6 +44,14 @@ class NeighbourSearch {
   /// displacements of the two particles that moved most.
   bool needs_rebuild(const Particles& p, const LeesEdwardsBox& box,
                      std::int64_t geometry_step) const;
+  /// The same decision from displacement maxima measured elsewhere (the fused drift pass)
+  /// relative to this build's reference positions with the strain of `geometry_step`.
+  bool needs_rebuild(const DisplacementMaxima& maxima, const LeesEdwardsBox& box,
+                     std::int64_t geometry_step) const;
+  /// Strain accumulated since the build, for measuring non-affine displacements.
+  double strain_since_build(const LeesEdwardsBox& box, std::int64_t geometry_step) const {
+    return (list_offset(box, geometry_step) - state_.offset) / box.ly();
+  }
 
   /// Offset for the shift table at `geometry_step`, continuous since the last build.
   double list_offset(const LeesEdwardsBox& box, std::int64_t geometry_step) const {

@@ -20,53 +20,75 @@ Simulation::Simulation(Particles particles, LeesEdwardsBox box, EngineSettings s
 
 void Simulation::setup() {
   search_.invalidate();
+  displacement_valid_ = false;
   NoHook none;
-  evaluate_forces<false>(none);
+  evaluate_forces<false, false>(none);
 }
 
 void Simulation::maybe_rebuild(std::int64_t geometry_step) {
-  if (search_.needs_rebuild(particles_, box_, geometry_step)) {
+  const bool rebuild = displacement_valid_
+                           ? search_.needs_rebuild(displacement_, box_, geometry_step)
+                           : search_.needs_rebuild(particles_, box_, geometry_step);
+  displacement_valid_ = false;
+  if (rebuild) {
     const NeighbourSearch::WrapResult w = search_.rebuild(particles_, box_, geometry_step, list_);
     crossings_ += w.crossings;
     wrap_energy_ += w.kinetic_energy_change;
   }
 }
 
-void Simulation::kick() {
+namespace {
+constexpr std::int64_t kParticleChunk = 2048;
+std::size_t chunk_end(std::int64_t b, std::int64_t n) {
+  return static_cast<std::size_t>(b + kParticleChunk < n ? b + kParticleChunk : n);
+}
+}  // namespace
+
+void Simulation::kick_drift() {
   Particles& p = particles_;
   const std::int64_t n = static_cast<std::int64_t>(p.size());
-  const std::int64_t chunk = 4096;
+  const NeighbourSearch::BuildState& build = search_.build_state();
+  const bool reference = build.built && build.x.size() == p.size();
+  // The displacement is measured for the geometry of the coming force evaluation.
+  const double gamma = reference ? search_.strain_since_build(box_, step_) : 0.0;
+  const std::int64_t chunks = (n + kParticleChunk - 1) / kParticleChunk;
+  std::vector<DisplacementMaxima> per_chunk(static_cast<std::size_t>(chunks));
 #pragma omp parallel for schedule(static)
-  for (std::int64_t b = 0; b < n; b += chunk) {
-    half_kick(static_cast<std::size_t>(b), static_cast<std::size_t>(b + chunk < n ? b + chunk : n),
-              p.half_dt_over_mass.data(), p.half_dt_over_inertia.data(), p.fx.data(), p.fy.data(),
-              p.torque.data(), p.vx.data(), p.vy.data(), p.omega.data());
+  for (std::int64_t k = 0; k < chunks; ++k) {
+    const std::int64_t b = k * kParticleChunk;
+    dstmd::kick_drift(static_cast<std::size_t>(b), chunk_end(b, n), settings_.dt,
+                      p.half_dt_over_mass.data(), p.half_dt_over_inertia.data(), p.fx.data(),
+                      p.fy.data(), p.torque.data(), p.vx.data(), p.vy.data(), p.omega.data(),
+                      p.x.data(), p.y.data(), reference ? build.x.data() : nullptr,
+                      reference ? build.y.data() : nullptr, gamma,
+                      per_chunk[static_cast<std::size_t>(k)]);
   }
+  displacement_ = DisplacementMaxima{};
+  for (const auto& m : per_chunk) displacement_.merge(m);  // order-independent maxima
+  displacement_valid_ = reference;
 }
 
-void Simulation::drift() {
-  Particles& p = particles_;
-  const std::int64_t n = static_cast<std::int64_t>(p.size());
-  const std::int64_t chunk = 4096;
-#pragma omp parallel for schedule(static)
-  for (std::int64_t b = 0; b < n; b += chunk) {
-    dstmd::drift(static_cast<std::size_t>(b),
-                 static_cast<std::size_t>(b + chunk < n ? b + chunk : n), settings_.dt,
-                 p.vx.data(), p.vy.data(), p.x.data(), p.y.data());
-  }
-}
-
-void Simulation::reduce() {
+void Simulation::reduce(bool kick_after) {
   Particles& p = particles_;
   const PairRecordView r{list_.force_x.data(), list_.force_y.data(), list_.torque_unit.data(),
                          list_.incident_start.data(), list_.incident.data()};
   const std::int64_t n = static_cast<std::int64_t>(p.size());
-  const std::int64_t chunk = 1024;
+  const double drag = settings_.viscous_damping;
+  const std::int64_t chunks = (n + kParticleChunk - 1) / kParticleChunk;
 #pragma omp parallel for schedule(static)
-  for (std::int64_t b = 0; b < n; b += chunk) {
-    reduce_pair_forces(r, p.radius.data(), p.fx.data(), p.fy.data(), p.torque.data(),
-                       static_cast<std::size_t>(b),
-                       static_cast<std::size_t>(b + chunk < n ? b + chunk : n));
+  for (std::int64_t k = 0; k < chunks; ++k) {
+    const std::size_t b = static_cast<std::size_t>(k * kParticleChunk), e = chunk_end(k * kParticleChunk, n);
+    reduce_pair_forces(r, p.radius.data(), p.fx.data(), p.fy.data(), p.torque.data(), b, e);
+    if (drag != 0.0) {
+      // LAMMPS fix viscous (post_force): f -= gamma v with the half-step velocity.
+      for (std::size_t a = b; a < e; ++a) {
+        p.fx[a] -= drag * p.vx[a];
+        p.fy[a] -= drag * p.vy[a];
+      }
+    }
+    if (kick_after)
+      half_kick(b, e, p.half_dt_over_mass.data(), p.half_dt_over_inertia.data(), p.fx.data(),
+                p.fy.data(), p.torque.data(), p.vx.data(), p.vy.data(), p.omega.data());
   }
 }
 
@@ -84,14 +106,6 @@ void Simulation::set_shear_rate(double rate) {
   box_ = box_.with_shear_rate(rate, step_);
   search_.invalidate();
   forces_valid_ = false;
-}
-
-void Simulation::apply_viscous_drag() {
-  const double g = settings_.viscous_damping;
-  for (std::size_t a = 0; a < particles_.size(); ++a) {
-    particles_.fx[a] -= g * particles_.vx[a];
-    particles_.fy[a] -= g * particles_.vy[a];
-  }
 }
 
 Simulation::Snapshot Simulation::snapshot() const {

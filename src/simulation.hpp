@@ -2,9 +2,10 @@
 // and advances them by velocity-Verlet steps exactly as LAMMPS fix nve/sphere +
 // gran/hooke/history + fix deform xy erate remap v (SPEC.md sections 1-3).
 //
-// One step (ARCHITECTURE.md):
-//   half kick -> drift -> [rebuild: wrap, re-sort, list, history migration]
-//   -> contact kernel (history update, hooks) -> per-particle reduction -> half kick
+// One step (ARCHITECTURE.md), three passes:
+//   1. half kick + drift + non-affine displacement maxima          (per particle)
+//   2. [rebuild: wrap, re-sort, list, history migration] + contact kernel (per pair)
+//   3. per-particle reduction + half kick                          (per particle)
 // The forces of step n see the offset s(n-1): LAMMPS sets the tilt at the end of a step.
 #pragma once
 
@@ -63,7 +64,7 @@ class Simulation {
   /// only if the history needs no Coulomb reset; use with care inside a run.
   template <class Hook>
   void evaluate_forces_without_history_update(Hook& hook) {
-    evaluate_forces<false>(hook);
+    evaluate_forces<false, false>(hook);
   }
 
   const Particles& particles() const { return particles_; }
@@ -109,13 +110,13 @@ class Simulation {
   void restore(Snapshot s);
 
  private:
-  template <bool UpdateHistory, class Hook>
+  /// Contact forces for the current positions. KickAfter: fuse the closing half kick into
+  /// the reduction pass (a time step); false for setup and analysis evaluations.
+  template <bool UpdateHistory, bool KickAfter, class Hook>
   void evaluate_forces(Hook& hook);
   void maybe_rebuild(std::int64_t geometry_step);
-  void kick();
-  void drift();
-  void reduce();
-  void apply_viscous_drag();
+  void kick_drift();
+  void reduce(bool kick_after);
 
   Particles particles_;
   LeesEdwardsBox box_;
@@ -123,6 +124,8 @@ class Simulation {
   NeighbourSearch search_;
   VerletList list_;
   ContactKernelFn update_kernel_ = nullptr, setup_kernel_ = nullptr;
+  DisplacementMaxima displacement_;  ///< measured by kick_drift() for the rebuild decision
+  bool displacement_valid_ = false;
   ContactSampleBuffer samples_;
   std::int64_t step_ = 0;
   std::int64_t crossings_ = 0;
@@ -132,7 +135,7 @@ class Simulation {
 
 // ---------------------------------------------------------------------------------------
 
-template <bool UpdateHistory, class Hook>
+template <bool UpdateHistory, bool KickAfter, class Hook>
 void Simulation::evaluate_forces(Hook& hook) {
   // The geometry of the force evaluation made during step n+1 is that of step n.
   const std::int64_t geometry_step = step_;
@@ -162,18 +165,15 @@ void Simulation::evaluate_forces(Hook& hook) {
       kernel(pv, pairs, begin, end, shifts, settings_.law, settings_.dt, nullptr);
     }
   }
-  reduce();
-  if (settings_.viscous_damping != 0.0) apply_viscous_drag();
+  reduce(KickAfter);
   forces_valid_ = true;
 }
 
 template <class Hook>
 void Simulation::step(Hook& hook) {
   if (!forces_valid_) setup();
-  kick();
-  drift();
-  evaluate_forces<true>(hook);
-  kick();
+  kick_drift();
+  evaluate_forces<true, true>(hook);
   ++step_;
 }
 
