@@ -1,9 +1,12 @@
 // Cross-check against the shipped LAMMPS reference run (reference/lammps-paper-params):
 // start.data -> 1000 steps of gran/hooke/history + nve/sphere disc + deform xy erate 1e-4
-// remap v, dumped every 250 steps. dstmd must follow it to 1e-8 relative in every column.
+// remap v, dumped every 250 steps. dstmd must follow it to 1e-8 relative in every column,
+// with the reference contact kernel (LAMMPS's operation order) and with the vector kernel
+// the CPU selects automatically (its rounding differs at the ulp level).
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -13,6 +16,10 @@
 #include "test_support.hpp"
 
 namespace dstmd {
+
+// Readable parameter in test listings (ctest names): found by argument-dependent lookup.
+[[maybe_unused]] static void PrintTo(KernelIsa isa, std::ostream* os) { *os << isa_name(isa); }
+
 namespace {
 
 const std::vector<std::string> kCompared = {"x", "y", "vx", "vy", "omegaz", "fx", "fy", "tqz"};
@@ -24,8 +31,9 @@ std::string reference_file(const std::string& name) {
 
 /// run.in: pair_style gran/hooke/history 1.0 0.5 1.0 1.0 1.0 1, fix nve/sphere disc,
 /// dt 0.05, neighbor 0.2.
-EngineSettings paper_settings() {
+EngineSettings paper_settings(KernelIsa kernel) {
   EngineSettings s;
+  s.kernel = kernel;
   s.law.kn = 1.0;
   s.law.kt = 0.5;
   s.law.gamma_n = 1.0;
@@ -71,7 +79,8 @@ double worst(const FrameDeviation& d) {
   return w;
 }
 
-class LammpsReference : public ::testing::Test {
+/// Parameter: EngineSettings::kernel.
+class LammpsReference : public ::testing::TestWithParam<KernelIsa> {
  protected:
   void SetUp() override {
     data_ = read_lammps_data(reference_file("start.data"));
@@ -79,7 +88,7 @@ class LammpsReference : public ::testing::Test {
     ASSERT_EQ(frames_.size(), 5u);
   }
   Simulation make_simulation() const {
-    const EngineSettings s = paper_settings();
+    const EngineSettings s = paper_settings(GetParam());
     const LeesEdwardsBox box(data_.lx, data_.ly, 1e-4, s.dt, data_.tilt, data_.timestep);
     return Simulation(data_.particles, box, s, data_.timestep);
   }
@@ -91,7 +100,7 @@ class LammpsReference : public ::testing::Test {
   std::vector<DumpFrame> frames_;
 };
 
-TEST_F(LammpsReference, DumpHeaderTiltIsTheOffsetOfItsStep) {
+TEST_P(LammpsReference, DumpHeaderTiltIsTheOffsetOfItsStep) {
   Simulation sim = make_simulation();
   for (const DumpFrame& f : frames_) {
     EXPECT_NEAR(sim.box().offset(f.timestep), f.xy, 1e-12) << "step " << f.timestep;
@@ -99,7 +108,7 @@ TEST_F(LammpsReference, DumpHeaderTiltIsTheOffsetOfItsStep) {
   }
 }
 
-TEST_F(LammpsReference, FollowsLammpsForThousandSteps) {
+TEST_P(LammpsReference, FollowsLammpsForThousandSteps) {
   Simulation sim = make_simulation();
   sim.setup();  // LAMMPS's run setup: forces at step 0 without a history update
   double max_over_run = 0.0;
@@ -125,10 +134,10 @@ TEST_F(LammpsReference, FollowsLammpsForThousandSteps) {
       static_cast<long long>(sim.boundary_crossings()), unfolded_seen);
 }
 
-TEST_F(LammpsReference, MatchDoesNotDependOnTheListBuildSchedule) {
+TEST_P(LammpsReference, MatchDoesNotDependOnTheListBuildSchedule) {
   // Rebuilding (and so wrapping) at every step moves particles into other images at other
   // times than LAMMPS does; after unfolding the states must still agree.
-  EngineSettings s = paper_settings();
+  EngineSettings s = paper_settings(GetParam());
   s.neighbours.rebuild_every_step = true;
   const LeesEdwardsBox box(data_.lx, data_.ly, 1e-4, s.dt, data_.tilt, data_.timestep);
   Simulation sim(data_.particles, box, s, data_.timestep);
@@ -141,7 +150,7 @@ TEST_F(LammpsReference, MatchDoesNotDependOnTheListBuildSchedule) {
   }
 }
 
-TEST_F(LammpsReference, ImageFlagsMustNotBeApplied) {
+TEST_P(LammpsReference, ImageFlagsMustNotBeApplied) {
   // start.data carries image flags (23 atoms with iy != 0). Unwrapping them before the run
   // (x += ix Lx + iy xy, y += iy Ly) makes the engine's Lees–Edwards wrap shift their vx by
   // -iy rate Ly, a state LAMMPS never had: read_lammps_data keeps them as bookkeeping only.
@@ -154,7 +163,7 @@ TEST_F(LammpsReference, ImageFlagsMustNotBeApplied) {
     p.x[a] += unwrapped.image_x[a] * unwrapped.lx + unwrapped.image_y[a] * unwrapped.tilt;
     p.y[a] += unwrapped.image_y[a] * unwrapped.ly;
   }
-  const EngineSettings s = paper_settings();
+  const EngineSettings s = paper_settings(GetParam());
   const LeesEdwardsBox box(data_.lx, data_.ly, 1e-4, s.dt, data_.tilt, data_.timestep);
   Simulation sim(p, box, s, data_.timestep);
   sim.setup();
@@ -164,7 +173,7 @@ TEST_F(LammpsReference, ImageFlagsMustNotBeApplied) {
   EXPECT_GT(d.max_relative.at("vx"), 0.5);
 }
 
-TEST_F(LammpsReference, StepZeroForcesMatchWithoutHistoryUpdate) {
+TEST_P(LammpsReference, StepZeroForcesMatchWithoutHistoryUpdate) {
   Simulation sim = make_simulation();
   sim.setup();
   const FrameDeviation d = compare(sim, frames_[0], sim.box().offset(-1));
@@ -172,6 +181,12 @@ TEST_F(LammpsReference, StepZeroForcesMatchWithoutHistoryUpdate) {
   EXPECT_EQ(d.unfolded, 0u);
   EXPECT_LE(worst(d), 1e-12);  // one force evaluation: round-off only
 }
+
+INSTANTIATE_TEST_SUITE_P(Kernel, LammpsReference,
+                         ::testing::Values(KernelIsa::reference, KernelIsa::automatic),
+                         [](const ::testing::TestParamInfo<KernelIsa>& info) {
+                           return std::string(isa_name(info.param));
+                         });
 
 }  // namespace
 }  // namespace dstmd
