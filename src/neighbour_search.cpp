@@ -77,27 +77,46 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
   }
 
   // 4. Dense list with the migrated history.
-  list.resize(candidates_.size());
-  for (std::size_t c = 0; c < candidates_.size(); ++c) {
-    // Canonical orientation, i the smaller id: the pair's arithmetic then does not depend
-    // on which cell found it, so the force records are bitwise independent of rebuild
-    // times and particle order.
-    CandidatePair cp = candidates_[c];
+  // Canonical orientation, i the smaller id: the pair's arithmetic then does not depend on
+  // which cell found it, so the force records are bitwise independent of rebuild times and
+  // particle order.
+  for (CandidatePair& cp : candidates_) {
     if (p.id[cp.i] > p.id[cp.j]) {
       std::swap(cp.i, cp.j);
       cp.shift = shift_index(-shift_kx(cp.shift), -shift_ky(cp.shift));
     }
+  }
+  // Pairs grouped by i (counting sort), each group in partner-id order: the reduction then
+  // reads a particle's i-side records contiguously, and the kernel's i gathers are local.
+  std::vector<std::uint32_t> group(n + 1, 0);
+  for (const CandidatePair& cp : candidates_) ++group[cp.i + 1];
+  for (std::size_t a = 0; a < n; ++a) group[a + 1] += group[a];
+  sorted_.resize(candidates_.size());
+  {
+    std::vector<std::uint32_t> fill(group.begin(), group.end() - 1);
+    for (const CandidatePair& cp : candidates_) sorted_[fill[cp.i]++] = cp;
+  }
+  for (std::size_t a = 0; a < n; ++a)
+    std::sort(sorted_.begin() + group[a], sorted_.begin() + group[a + 1],
+              [&](const CandidatePair& u, const CandidatePair& v) {
+                return std::pair(p.id[u.j], u.shift) < std::pair(p.id[v.j], v.shift);
+              });
+  list.resize(sorted_.size());
+  for (std::size_t c = 0; c < sorted_.size(); ++c) {
+    const CandidatePair& cp = sorted_[c];
     list.i[c] = cp.i;
     list.j[c] = cp.j;
     list.shift[c] = cp.shift;
-    const HistoryVector h = history_map_.find(p.id[list.i[c]], p.id[list.j[c]]);
+    const HistoryVector h = history_map_.find(p.id[cp.i], p.id[cp.j]);
     list.history_x[c] = h.x;
     list.history_y[c] = h.y;
   }
 
   list.update_effective_mass(p.mass.data());
 
-  // 5. Incident pairs per particle, ordered by partner id (then shift).
+  // 5. Incident pairs per particle, ordered by partner id (then shift). Partners of smaller
+  // id are those where the particle is the j side: they come first, then the particle's
+  // own contiguous i-side group.
   list.incident_start.assign(n + 1, 0);
   for (std::size_t c = 0; c < list.size(); ++c) {
     ++list.incident_start[list.i[c] + 1];

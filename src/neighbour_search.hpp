@@ -80,7 +80,7 @@ class NeighbourSearch {
   BuildState state_;
   CellGrid grid_;
   TangentialHistoryMap history_map_;
-  std::vector<CandidatePair> candidates_;
+  std::vector<CandidatePair> candidates_, sorted_;
 };
 
 /// Wrap every particle into [0, Lx) x [0, Ly): across y the Lees–Edwards image rule
