@@ -22,21 +22,15 @@ inline void reduce_pair_forces(const PairRecordView& r, const double* radius, do
   for (std::size_t a = begin; a < end; ++a) {
     double sx = 0.0, sy = 0.0, st = 0.0;
     const double ra = radius[a];
-    // Entries are in partner-id order: first the pairs where `a` is the j side (partners of
-    // smaller id; the reaction, subtracted), then its own i-side pairs, consecutive in the
-    // list. Two loops instead of a branch on the side bit.
-    std::uint32_t e = r.incident_start[a];
-    const std::uint32_t e_end = r.incident_start[a + 1];
-    for (; e < e_end && (r.incident[e] & 1u); ++e) {
-      const std::size_t c = r.incident[e] >> 1;
-      sx -= r.force_x[c];
-      sy -= r.force_y[c];
-      st -= ra * r.torque_unit[c];
-    }
-    for (; e < e_end; ++e) {
-      const std::size_t c = r.incident[e] >> 1;
-      sx += r.force_x[c];
-      sy += r.force_y[c];
+    // Entries are in partner-id order (the partners of smaller id are those where `a` is
+    // the j side and receives the reaction). Branch-free: the side bit is unpredictable;
+    // s + (-1 * f) is exactly s - f.
+    for (std::uint32_t e = r.incident_start[a]; e < r.incident_start[a + 1]; ++e) {
+      const std::uint32_t entry = r.incident[e];
+      const std::size_t c = entry >> 1;
+      const double sign = 1.0 - 2.0 * static_cast<double>(entry & 1u);
+      sx += sign * r.force_x[c];
+      sy += sign * r.force_y[c];
       st -= ra * r.torque_unit[c];
     }
     fx[a] = sx;

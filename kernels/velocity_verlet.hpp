@@ -60,12 +60,35 @@ inline void kick_drift(std::size_t begin, std::size_t end, double dt,
     drift(begin, end, dt, vx, vy, x, y);
     return;
   }
-  for (std::size_t a = begin; a < end; ++a) {
+  // Per-lane top two, branch-free (max/min), so the loop vectorises; merged at the end.
+  constexpr std::size_t L = 8;
+  double first[L] = {0, 0, 0, 0, 0, 0, 0, 0}, second[L] = {0, 0, 0, 0, 0, 0, 0, 0};
+  std::size_t a = begin;
+  for (; a + L <= end; a += L) {
+#pragma omp simd
+    for (std::size_t l = 0; l < L; ++l) {
+      const std::size_t k = a + l;
+      x[k] += dt * vx[k];
+      y[k] += dt * vy[k];
+      const double ux = x[k] - x0[k] - gamma * y0[k];
+      const double uy = y[k] - y0[k];
+      const double u2 = ux * ux + uy * uy;
+      const double hi = first[l] > u2 ? first[l] : u2;
+      const double lo = first[l] > u2 ? u2 : first[l];
+      second[l] = second[l] > lo ? second[l] : lo;
+      first[l] = hi;
+    }
+  }
+  for (; a < end; ++a) {
     x[a] += dt * vx[a];
     y[a] += dt * vy[a];
     const double ux = x[a] - x0[a] - gamma * y0[a];
     const double uy = y[a] - y0[a];
     maxima.add(ux * ux + uy * uy);
+  }
+  for (std::size_t l = 0; l < L; ++l) {
+    maxima.add(first[l]);
+    maxima.add(second[l]);
   }
 }
 
