@@ -424,9 +424,11 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
       const double t = elapsed();
       const double remaining =
           t / static_cast<double>(done + 1) * static_cast<double>(total - done - 1);
-      *log << fmt::format("step {} ({:.0f}%), strain {:.6g}, elapsed {}, remaining ~{}", step,
-                          100.0 * static_cast<double>(done + 1) / static_cast<double>(total),
-                          sim->box().strain(step), format_seconds(t), format_seconds(remaining))
+      *log << fmt::format(
+                  "step {} ({:.0f}%), strain {:.6g}, elapsed {}, remaining ~{}, {} list builds",
+                  step, 100.0 * static_cast<double>(done + 1) / static_cast<double>(total),
+                  sim->box().strain(step), format_seconds(t), format_seconds(remaining),
+                  sim->neighbour_search().builds())
            << std::endl;
     }
   }

@@ -6,8 +6,10 @@
 // min-id particle (xi is odd under i <-> j), and the new list looks them up. So the history
 // survives rebuilds, wrapping across the boundary and re-sorting of particles.
 //
-// Memory: open addressing with linear probing, one 24-byte slot (8-byte key, two doubles)
-// per entry, load factor kept <= 1/2: at most 48 bytes per stored contact, at least 24.
+// Memory: open addressing with linear probing, one 24-byte slot (8-byte key, two doubles),
+// capacity the smallest power of two >= 2 n + 1 for n stored contacts (load <= 1/2):
+// between 48 and 96 bytes per stored contact (55 measured at phi = 0.81, N = 16384). The
+// dense per-pair history beside the Verlet list costs 16 bytes per candidate pair.
 #pragma once
 
 #include <cstddef>
