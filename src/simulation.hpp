@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include "contact_kernel_dispatch.hpp"
 #include "contact_kernel_scalar.hpp"
@@ -126,7 +127,7 @@ class Simulation {
   ContactKernelFn update_kernel_ = nullptr, setup_kernel_ = nullptr;
   DisplacementMaxima displacement_;  ///< measured by kick_drift() for the rebuild decision
   bool displacement_valid_ = false;
-  ContactSampleBuffer samples_;
+  std::vector<ContactSampleBuffer> samples_;  ///< one per kernel chunk, at sampling steps
   std::int64_t step_ = 0;
   std::int64_t crossings_ = 0;
   double wrap_energy_ = 0.0;
@@ -148,16 +149,23 @@ void Simulation::evaluate_forces(Hook& hook) {
                         particles_.mass.data()};
   const PairView pairs = list_.view();
   const std::size_t npairs = list_.size();
+  constexpr std::size_t kChunk = 1024;  // a multiple of every vector width
+  const std::int64_t chunks = static_cast<std::int64_t>((npairs + kChunk - 1) / kChunk);
   if constexpr (Hook::enabled) {
-    // Sampling step: the same kernel records every contact, then the hook sees them.
-    samples_.clear();
-    select_contact_kernel(settings_.kernel, UpdateHistory, true)(
-        pv, pairs, 0, npairs, shifts, settings_.law, settings_.dt, &samples_);
-    samples_.replay(hook);
+    // Sampling step: the same kernel arithmetic, recording every contact into one buffer
+    // per chunk; the hook then sees the chunks in order (deterministic for any threads).
+    const ContactKernelFn kernel = select_contact_kernel(settings_.kernel, UpdateHistory, true);
+    if (samples_.size() < static_cast<std::size_t>(chunks)) samples_.resize(chunks);
+#pragma omp parallel for schedule(static)
+    for (std::int64_t b = 0; b < chunks; ++b) {
+      const std::size_t begin = static_cast<std::size_t>(b) * kChunk;
+      const std::size_t end = begin + kChunk < npairs ? begin + kChunk : npairs;
+      samples_[b].clear();
+      kernel(pv, pairs, begin, end, shifts, settings_.law, settings_.dt, &samples_[b]);
+    }
+    for (std::int64_t b = 0; b < chunks; ++b) samples_[b].replay(hook);
   } else {
     const ContactKernelFn kernel = UpdateHistory ? update_kernel_ : setup_kernel_;
-    constexpr std::size_t kChunk = 1024;  // a multiple of every vector width
-    const std::int64_t chunks = static_cast<std::int64_t>((npairs + kChunk - 1) / kChunk);
 #pragma omp parallel for schedule(static)
     for (std::int64_t b = 0; b < chunks; ++b) {
       const std::size_t begin = static_cast<std::size_t>(b) * kChunk;
