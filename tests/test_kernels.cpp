@@ -67,17 +67,7 @@ std::vector<KernelIsa> available_vector_isas() {
   return v;
 }
 
-// splitmix64, as in test_support.cpp.
-struct SplitMix {
-  std::uint64_t state;
-  std::uint64_t next() {
-    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  double symmetric() { return 2.0 * (static_cast<double>(next() >> 11) * 0x1.0p-53) - 1.0; }
-};
+using test::SplitMix;
 
 /// mu = 0.1 so that the random velocities make part of the contacts slide.
 ContactLaw sliding_law() { return ContactLaw{1.0, 0.5, 1.0, 1.0, 0.1, true, true}; }

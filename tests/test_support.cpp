@@ -35,20 +35,6 @@ Particles make_particles(std::size_t n, double r) {
   return p;
 }
 
-namespace {
-// splitmix64: a tiny, fully specified generator (same numbers on every platform).
-struct SplitMix {
-  std::uint64_t state;
-  std::uint64_t next() {
-    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
-  double symmetric() { return 2.0 * uniform() - 1.0; }                       // [-1, 1)
-};
-}  // namespace
 
 Scene lattice_scene(int nx, int ny, double spacing, double jitter, double v, double w,
                     std::uint64_t seed) {

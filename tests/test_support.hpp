@@ -1,6 +1,7 @@
 // Helpers shared by the tests: paths and small scene builders.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include "particles.hpp"
@@ -14,6 +15,20 @@ std::string source_dir();
 std::string shared_reference_dir();
 /// A fresh empty temporary directory, unique per call.
 std::string make_temp_dir(const std::string& tag);
+
+/// splitmix64: a tiny, fully specified generator (same numbers on every platform; the
+/// <random> distributions are implementation-defined).
+struct SplitMix {
+  std::uint64_t state;
+  std::uint64_t next() {
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
+  double symmetric() { return 2.0 * uniform() - 1.0; }                       // [-1, 1)
+};
 
 /// n particles with ids 1..n, radius r, mass pi r^2, at rest at the given positions.
 Particles make_particles(std::size_t n, double r);
