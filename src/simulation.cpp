@@ -38,7 +38,7 @@ void Simulation::maybe_rebuild(std::int64_t geometry_step) {
 }
 
 namespace {
-constexpr std::int64_t kParticleChunk = 2048;
+constexpr std::int64_t kParticleChunk = 512;
 std::size_t chunk_end(std::int64_t b, std::int64_t n) {
   return static_cast<std::size_t>(b + kParticleChunk < n ? b + kParticleChunk : n);
 }

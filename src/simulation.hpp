@@ -149,7 +149,7 @@ void Simulation::evaluate_forces(Hook& hook) {
                         particles_.mass.data()};
   const PairView pairs = list_.view();
   const std::size_t npairs = list_.size();
-  constexpr std::size_t kChunk = 1024;  // a multiple of every vector width
+  constexpr std::size_t kChunk = 512;  // a multiple of every vector width
   const std::int64_t chunks = static_cast<std::int64_t>((npairs + kChunk - 1) / kChunk);
   if constexpr (Hook::enabled) {
     // Sampling step: the same kernel arithmetic, recording every contact into one buffer
