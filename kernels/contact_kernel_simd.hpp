@@ -123,7 +123,7 @@ void contact_forces_simd(const ParticleView& p, const PairView& pairs, std::size
   const B gammat(law.effective_gamma_t()), xmu(law.mu), vdt(dt), zero(0.0), one(1.0);
   const bool weighted = law.mass_weighted_damping;
 
-  // begin is a multiple of W (callers split work in chunks of 1024 pairs); the last batch
+  // begin is a multiple of W (callers split work in chunks of 512 pairs); the last batch
   // is masked: its lanes past `end` compute on index 0 and are never stored.
   alignas(64) double lane_index[W];
   for (std::size_t l = 0; l < W; ++l) lane_index[l] = static_cast<double>(l);

@@ -24,7 +24,7 @@ struct Outcome {
 Outcome run(double rate, int steps, bool every_step, int sort_every, double v, int threads = 1,
             int lattice = 20) {
   static const auto small = test::relaxed_scene(20, 20, 1.15, 0.0, 0.0, 3);
-  // 64 x 64 disks: ~9500 pairs, i.e. many 1024-pair kernel chunks and several particle
+  // 64 x 64 disks: ~9500 pairs, i.e. many 512-pair kernel chunks and several particle
   // chunks, so two threads really split the work.
   static const auto large = test::relaxed_scene(64, 64, 1.15, 0.0, 0.0, 3, 1500);
   auto scene = lattice == 20 ? small : large;
