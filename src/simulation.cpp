@@ -52,7 +52,8 @@ void Simulation::kick_drift() {
   // The displacement is measured for the geometry of the coming force evaluation.
   const double gamma = reference ? search_.strain_since_build(box_, step_) : 0.0;
   const std::int64_t chunks = (n + kParticleChunk - 1) / kParticleChunk;
-  std::vector<DisplacementMaxima> per_chunk(static_cast<std::size_t>(chunks));
+  std::vector<DisplacementMaxima>& per_chunk = chunk_maxima_;
+  per_chunk.assign(static_cast<std::size_t>(chunks), DisplacementMaxima{});
 #pragma omp parallel for schedule(static)
   for (std::int64_t k = 0; k < chunks; ++k) {
     const std::int64_t b = k * kParticleChunk;

@@ -126,6 +126,7 @@ class Simulation {
   VerletList list_;
   ContactKernelFn update_kernel_ = nullptr, setup_kernel_ = nullptr;
   DisplacementMaxima displacement_;  ///< measured by kick_drift() for the rebuild decision
+  std::vector<DisplacementMaxima> chunk_maxima_;  ///< per-chunk scratch of kick_drift()
   bool displacement_valid_ = false;
   std::vector<ContactSampleBuffer> samples_;  ///< one per kernel chunk, at sampling steps
   std::int64_t step_ = 0;
