@@ -78,6 +78,47 @@ struct IndexGather<xsimd::fma3<xsimd::avx2>> {
 };
 #endif
 
+/// The image shift of W pairs: x, y and vx offsets of j's image from the 15-entry table.
+template <class A>
+struct ShiftLookup {
+  using B = xsimd::batch<double, A>;
+  static constexpr std::size_t W = B::size;
+  IndexGather<A> index;
+  void load(const std::uint8_t* k, std::size_t valid) {
+    alignas(64) std::int32_t kk[W];
+    for (std::size_t l = 0; l < W; ++l) kk[l] = l < valid ? k[l] : 0;
+    index.load(kk, W);
+  }
+  B x(const ShiftTable& t) const { return index.gather(t.x); }
+  B y(const ShiftTable& t) const { return index.gather(t.y); }
+  B vx(const ShiftTable& t) const { return index.gather(t.vx); }
+};
+
+#if defined(__AVX512F__)
+/// AVX-512: the table's 16 doubles fit in two registers, so one two-source permute per
+/// field replaces a gather.
+template <>
+struct ShiftLookup<xsimd::avx512f> {
+  using B = xsimd::batch<double, xsimd::avx512f>;
+  __m512i index;
+  void load(const std::uint8_t* k, std::size_t valid) {
+    if (valid == 8) {
+      index = _mm512_cvtepu8_epi64(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(k)));
+    } else {
+      alignas(16) std::uint8_t t[16] = {};
+      for (std::size_t l = 0; l < valid; ++l) t[l] = k[l];
+      index = _mm512_cvtepu8_epi64(_mm_load_si128(reinterpret_cast<const __m128i*>(t)));
+    }
+  }
+  static B lookup(const double* table, __m512i idx) {
+    return _mm512_permutex2var_pd(_mm512_load_pd(table), idx, _mm512_load_pd(table + 8));
+  }
+  B x(const ShiftTable& t) const { return lookup(t.x, index); }
+  B y(const ShiftTable& t) const { return lookup(t.y, index); }
+  B vx(const ShiftTable& t) const { return lookup(t.vx, index); }
+};
+#endif
+
 /// 1/sqrt(x) for x > 0. Generic: a square root and a division (each correctly rounded).
 template <class A>
 inline xsimd::batch<double, A> reciprocal_sqrt(const xsimd::batch<double, A>& x) {
@@ -130,17 +171,14 @@ void contact_forces_simd(const ParticleView& p, const PairView& pairs, std::size
   const B lanes = B::load_aligned(lane_index);
   for (std::size_t c = begin; c < end; c += W) {
     const std::size_t valid = end - c < W ? end - c : W;
-    IndexGather<A> bi, bj, bk;
+    IndexGather<A> bi, bj;
+    ShiftLookup<A> bk;
     bi.load(pairs.i + c, valid);
     bj.load(pairs.j + c, valid);
-    {
-      alignas(64) std::int32_t kk[W];
-      for (std::size_t l = 0; l < W; ++l) kk[l] = l < valid ? pairs.shift[c + l] : 0;
-      bk.load(kk, W);
-    }
+    bk.load(pairs.shift + c, valid);
     const B xi = bi.gather(p.x), yi = bi.gather(p.y);
     const B xj = bj.gather(p.x), yj = bj.gather(p.y);
-    const B sx = bk.gather(shifts.x), sy = bk.gather(shifts.y);
+    const B sx = bk.x(shifts), sy = bk.y(shifts);
     const B delx = xi - (xj + sx);
     const B dely = yi - (yj + sy);
     const B rsq = delx * delx + dely * dely;
@@ -168,7 +206,7 @@ void contact_forces_simd(const ParticleView& p, const PairView& pairs, std::size
     const B r = rsq_safe * rinv;
     const B rsqinv = rinv * rinv;
 
-    const B svx = bk.gather(shifts.vx);
+    const B svx = bk.vx(shifts);
     const B vr1 = bi.gather(p.vx) - (bj.gather(p.vx) + svx);
     const B vr2 = bi.gather(p.vy) - bj.gather(p.vy);
     const B vnnr = xsimd::fma(vr1, delx, vr2 * dely);
