@@ -42,6 +42,10 @@ struct PairView {
   /// m_i m_j / (m_i + m_j) per pair, computed at list build (read by the vector kernels;
   /// the reference kernel recomputes it in LAMMPS's place and order, to the same value).
   const double* effective_mass = nullptr;
+  /// R_i and R_j per pair, copied at list build (contiguous loads instead of gathers in the
+  /// vector kernels; the reference kernel reads the particle radii).
+  const double* radius_i = nullptr;
+  const double* radius_j = nullptr;
 };
 
 /// Analysis hook that does nothing: the compiler removes every trace of it.

@@ -182,7 +182,7 @@ void contact_forces_simd(const ParticleView& p, const PairView& pairs, std::size
     const B delx = xi - (xj + sx);
     const B dely = yi - (yj + sy);
     const B rsq = delx * delx + dely * dely;
-    const B radi = bi.gather(p.radius), radj = bj.gather(p.radius);
+    const B radi = B::load_aligned(pairs.radius_i + c), radj = B::load_aligned(pairs.radius_j + c);
     const B radsum = radi + radj;
     auto touch = rsq < radsum * radsum;
     if (valid < W) touch = touch && (lanes < B(static_cast<double>(valid)));

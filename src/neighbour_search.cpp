@@ -112,7 +112,7 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
     list.history_y[c] = h.y;
   }
 
-  list.update_effective_mass(p.mass.data());
+  list.update_pair_constants(p.mass.data(), p.radius.data());
 
   // 5. Incident pairs per particle, ordered by partner id (then shift). Partners of smaller
   // id are those where the particle is the j side: they come first, then the particle's

@@ -117,7 +117,7 @@ void Simulation::restore(Snapshot s) {
   particles_ = std::move(s.particles);
   particles_.update_integration_factors(settings_.dt, settings_.inertia);
   list_ = std::move(s.list);
-  list_.update_effective_mass(particles_.mass.data());
+  list_.update_pair_constants(particles_.mass.data(), particles_.radius.data());
   search_.set_build_state(std::move(s.build));
   step_ = s.step;
   crossings_ = s.crossings;

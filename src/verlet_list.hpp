@@ -19,8 +19,9 @@ struct VerletList {
   aligned_vector<double> history_x, history_y;
   // Force records written by the contact kernel at every force evaluation.
   aligned_vector<double> force_x, force_y, torque_unit;
-  // m_i m_j / (m_i + m_j): derived from the masses at every build (and after a restore).
-  aligned_vector<double> effective_mass;
+  // Per-pair constants derived from the particles at every build (and after a restore):
+  // m_i m_j / (m_i + m_j), R_i, R_j.
+  aligned_vector<double> effective_mass, radius_i, radius_j;
   // Pairs incident on each particle, as (pair << 1) | side with side 0 for i, 1 for j,
   // ordered by the partner's id: forces are summed in an order that depends neither on
   // list rebuilds, particle re-sorting nor thread count.
@@ -33,10 +34,10 @@ struct VerletList {
   PairView view() {
     return PairView{i.data(),         j.data(),       shift.data(),       history_x.data(),
                     history_y.data(), force_x.data(), force_y.data(), torque_unit.data(),
-                    effective_mass.data()};
+                    effective_mass.data(), radius_i.data(), radius_j.data()};
   }
-  /// Recompute effective_mass from the particle masses (same formula and order as LAMMPS).
-  void update_effective_mass(const double* mass);
+  /// Recompute the per-pair constants (m_eff in LAMMPS's formula and order, radii).
+  void update_pair_constants(const double* mass, const double* radius);
   /// Heap bytes held by the list.
   std::size_t bytes() const;
 
