@@ -1,6 +1,7 @@
 #include "tangential_history_map.hpp"
 
 #include <stdexcept>
+#include <string>
 
 namespace dstmd {
 
@@ -41,7 +42,12 @@ void TangentialHistoryMap::insert(std::int64_t id_a, std::int64_t id_b, HistoryV
       ++count_;
       return;
     }
-    if (slots_[s].key == k) throw std::logic_error("tangential history stored twice for a pair");
+    if (slots_[s].key == k)
+      throw std::invalid_argument(
+          "particles " + std::to_string(id_a) + " and " + std::to_string(id_b) +
+          " touch through two periodic images at once: the box is smaller than twice their "
+          "contact distance, which the id-keyed tangential history cannot represent; use a "
+          "larger box (more particles)");
   }
 }
 
