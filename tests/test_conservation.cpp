@@ -44,11 +44,22 @@ struct Balance {
 // Boundary work = change of energy + dissipation, integrated over a fixed physical time.
 // Powers are measured at each step (forces of the step, full-step velocities) and
 // integrated with the trapezoid rule; energies at full steps.
-Balance energy_balance(double dt, double total_time) {
-  static const auto scene = test::relaxed_scene(16, 16, 1.15, 0.0, 0.0, 5);
+// dense: the relaxed 16 x 16 packing (persistent contacts, jammed), starting from the flow;
+// dilute: a sheared granular gas (lattice spacing 2, random velocities of 2e-2), many
+// short collisions, across the Lees–Edwards boundary too.
+Balance energy_balance(double dt, double total_time, bool dense) {
+  static const auto dense_scene = test::relaxed_scene(16, 16, 1.15, 0.0, 0.0, 5);
+  static const auto dilute_scene = test::lattice_scene(16, 16, 2.0, 0.1, 0.0, 0.0, 5);
+  const auto& scene = dense ? dense_scene : dilute_scene;
   Particles p = scene.particles;
   const double rate = 2e-3;
-  for (std::size_t a = 0; a < p.size(); ++a) p.vx[a] = rate * p.y[a];  // start from the flow
+  for (std::size_t a = 0; a < p.size(); ++a) {
+    p.vx[a] = rate * p.y[a];  // start from the flow
+    if (!dense) {
+      p.vx[a] += 2e-2 * std::sin(3.1 * static_cast<double>(a));
+      p.vy[a] = 2e-2 * std::sin(static_cast<double>(a));
+    }
+  }
   EngineSettings s;
   s.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 0.5, true, true};
   s.dt = dt;
@@ -97,9 +108,9 @@ Balance energy_balance(double dt, double total_time) {
 
 TEST(EnergyBalance, BoundaryWorkEqualsEnergyChangePlusDissipationResidualShrinksAsDtSquared) {
   const double time = 2000.0;  // 1e5 steps at the smallest dt
-  const Balance a = energy_balance(0.04, time);
-  const Balance b = energy_balance(0.02, time);
-  const Balance c = energy_balance(0.01, time);
+  const Balance a = energy_balance(0.04, time, true);
+  const Balance b = energy_balance(0.02, time, true);
+  const Balance c = energy_balance(0.01, time, true);
   for (const Balance& x : {a, b, c})
     std::printf("work %.6e  dE %.6e  dissipation %.6e  residual %.3e  rms residual %.3e\n",
                 x.work, x.energy_change, x.dissipation, x.residual, x.rms_residual);
@@ -111,8 +122,9 @@ TEST(EnergyBalance, BoundaryWorkEqualsEnergyChangePlusDissipationResidualShrinks
   // Verlet's energy error is dt^2 times a function of the instantaneous state, so the
   // residual at one instant fluctuates in sign; its RMS over the run is the measure.
   // Measured (2026-12-12): RMS 1.17e-4, 3.52e-5, 1.17e-5 for dt 0.04, 0.02, 0.01, ratios
-  // 3.3 and 3.0. Isolated collisions across the boundary and unsheared dense packings
-  // show clean ratios of 4; the dense sheared scene keeps a small first-order part
+  // 3.3 and 3.0. A sheared granular gas (next test), isolated collisions across the
+  // boundary and unsheared dense packings show clean ratios of 4; the dense sheared
+  // (jammed) scene keeps a small first-order part
   // (about 6e-4 dt in absolute terms, 6e-5 dt of the work) that is not yet explained.
   // First order alone would give 2: require >= 2.7, i.e. predominantly second order.
   const double r1 = a.rms_residual / b.rms_residual, r2 = b.rms_residual / c.rms_residual;
@@ -122,6 +134,24 @@ TEST(EnergyBalance, BoundaryWorkEqualsEnergyChangePlusDissipationResidualShrinks
   EXPECT_GE(r2, 2.7);
   EXPECT_LE(r2, 6.0);
   EXPECT_LT(std::fabs(a.residual), 1e-4 * std::fabs(a.work) * 4.0);
+}
+
+TEST(EnergyBalance, ShearedGranularGasResidualShrinksAsDtSquared) {
+  // Many short collisions, inside and across the Lees–Edwards boundary: here the residual
+  // is cleanly second order (measured 2026-12-12: ratios 3.9 and 4.0 per halving of dt).
+  const double time = 500.0;  // 1e5 steps at the smallest dt
+  const Balance a = energy_balance(0.02, time, false);
+  const Balance b = energy_balance(0.01, time, false);
+  const Balance c = energy_balance(0.005, time, false);
+  for (const Balance& x : {a, b, c})
+    std::printf("work %.6e  dE %.6e  dissipation %.6e  rms residual %.3e\n", x.work,
+                x.energy_change, x.dissipation, x.rms_residual);
+  EXPECT_GT(c.dissipation, 0.0);
+  EXPECT_LT(c.rms_residual, 1e-4 * (std::fabs(c.work) + c.dissipation));
+  const double r1 = a.rms_residual / b.rms_residual, r2 = b.rms_residual / c.rms_residual;
+  std::printf("residual ratios %.3f %.3f (dt^2: 4)\n", r1, r2);
+  EXPECT_NEAR(r1, 4.0, 0.6);
+  EXPECT_NEAR(r2, 4.0, 0.6);
 }
 
 // Records r/(R_i+R_j) (tau_i + tau_j) per contact beside the observables.
