@@ -1,5 +1,6 @@
 #include "observables.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
@@ -39,6 +40,15 @@ double max_radius(const Particles& p) {
 }
 
 }  // namespace
+
+void GlobalObservablesHook::reset() {
+  sn_ = Tensor2{};
+  st_ = Tensor2{};
+  injected_ = en_ = et_ = spring_change_ = discarded_ = 0.0;
+  contacts_ = 0;
+  std::fill(contacts_per_particle_.begin(), contacts_per_particle_.end(), 0);
+  records_.clear();
+}
 
 GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   const Particles& p = sim.particles();

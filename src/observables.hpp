@@ -61,6 +61,9 @@ class GlobalObservablesHook {
   /// dt: the time step (dissipation is reported as a power).
   GlobalObservablesHook(std::size_t n_particles, double boundary_velocity, double dt);
   inline void contact(const ContactSample& s);
+  /// Forget the accumulated sample, keeping the storage: a hook reused across sampling
+  /// steps allocates nothing after the first.
+  void reset();
   void separation(const SeparationSample& s) {
     // The discarded history takes its spring energy with it.
     discarded_ += 0.5 * s.kt * (s.xi_x * s.xi_x + s.xi_y * s.xi_y);

@@ -380,14 +380,15 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
     last_checkpoint = sim->step_count();
   };
 
+  // One observables hook for the whole run (reset per sample: no allocation per sample).
+  GlobalObservablesHook observables_hook(n, sim->box().boundary_velocity(), sim->box().dt());
   if (!options.resume) {
     sim->setup();
     const std::int64_t s0 = sim->step_count();
     if (dump && is_multiple(s0, p.dump->every)) write_dump(s0);
     if (obs && is_multiple(s0, p.observables->every)) {
-      GlobalObservablesHook hook(n, sim->box().boundary_velocity(), sim->box().dt());
-      sim->evaluate_forces_without_history_update(hook);
-      obs->write(hook.finish(*sim));
+      sim->evaluate_forces_without_history_update(observables_hook);
+      obs->write(observables_hook.finish(*sim));
     }
   }
 
@@ -400,9 +401,9 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
   for (std::int64_t done = 0; done < total; ++done) {
     const std::int64_t step = sim->step_count() + 1;
     if (obs && is_multiple(step, p.observables->every)) {
-      GlobalObservablesHook hook(n, sim->box().boundary_velocity(), sim->box().dt());
-      sim->step(hook);
-      obs->write(hook.finish(*sim));
+      observables_hook.reset();
+      sim->step(observables_hook);
+      obs->write(observables_hook.finish(*sim));
     } else {
       sim->step();
     }
