@@ -152,28 +152,23 @@ void Simulation::evaluate_forces(Hook& hook) {
   const std::size_t npairs = list_.size();
   constexpr std::size_t kChunk = 512;  // a multiple of every vector width
   const std::int64_t chunks = static_cast<std::int64_t>((npairs + kChunk - 1) / kChunk);
-  if constexpr (Hook::enabled) {
-    // Sampling step: the same kernel arithmetic, recording every contact into one buffer
-    // per chunk; the hook then sees the chunks in order (deterministic for any threads).
-    const ContactKernelFn kernel = select_contact_kernel(settings_.kernel, UpdateHistory, true);
-    if (samples_.size() < static_cast<std::size_t>(chunks)) samples_.resize(chunks);
+  // At a sampling step the same kernel arithmetic also records every contact, into one
+  // buffer per chunk; the hook then sees the chunks in order (deterministic for any
+  // thread count).
+  const ContactKernelFn kernel =
+      Hook::enabled ? select_contact_kernel(settings_.kernel, UpdateHistory, true)
+                    : (UpdateHistory ? update_kernel_ : setup_kernel_);
+  if (Hook::enabled && samples_.size() < static_cast<std::size_t>(chunks)) samples_.resize(chunks);
 #pragma omp parallel for schedule(static)
-    for (std::int64_t b = 0; b < chunks; ++b) {
-      const std::size_t begin = static_cast<std::size_t>(b) * kChunk;
-      const std::size_t end = begin + kChunk < npairs ? begin + kChunk : npairs;
-      samples_[b].clear();
-      kernel(pv, pairs, begin, end, shifts, settings_.law, settings_.dt, &samples_[b]);
-    }
-    for (std::int64_t b = 0; b < chunks; ++b) samples_[b].replay(hook);
-  } else {
-    const ContactKernelFn kernel = UpdateHistory ? update_kernel_ : setup_kernel_;
-#pragma omp parallel for schedule(static)
-    for (std::int64_t b = 0; b < chunks; ++b) {
-      const std::size_t begin = static_cast<std::size_t>(b) * kChunk;
-      const std::size_t end = begin + kChunk < npairs ? begin + kChunk : npairs;
-      kernel(pv, pairs, begin, end, shifts, settings_.law, settings_.dt, nullptr);
-    }
+  for (std::int64_t b = 0; b < chunks; ++b) {
+    const std::size_t begin = static_cast<std::size_t>(b) * kChunk;
+    const std::size_t end = begin + kChunk < npairs ? begin + kChunk : npairs;
+    ContactSampleBuffer* record = Hook::enabled ? &samples_[b] : nullptr;
+    if (record) record->clear();
+    kernel(pv, pairs, begin, end, shifts, settings_.law, settings_.dt, record);
   }
+  if constexpr (Hook::enabled)
+    for (std::int64_t b = 0; b < chunks; ++b) samples_[b].replay(hook);
   reduce(KickAfter);
   forces_valid_ = true;
 }
