@@ -21,6 +21,7 @@
 
 #include "bench_scene.hpp"
 #include "contact_kernel_dispatch.hpp"
+#include "kinematic_rows.hpp"
 #include "neighbour_search.hpp"
 #include "pair_force_reduction.hpp"
 #include "shift_table.hpp"
@@ -48,11 +49,14 @@ struct Scene {
   std::size_t stored_histories = 0;
   aligned_vector<double> build_x, build_y;  ///< positions at the last list build
   double strain_since_build = 0.0;
+  aligned_vector<double> rows;  ///< kinematic rows of the particles
 
-  ParticleView view() const {
+  /// The kernels' view; with_rows: the vector kernels load the kinematic rows instead of
+  /// gathering x, y, vx, vy.
+  ParticleView view(bool with_rows = true) const {
     return ParticleView{particles.x.data(),     particles.y.data(),      particles.vx.data(),
                         particles.vy.data(),    particles.omega.data(),  particles.radius.data(),
-                        particles.mass.data()};
+                        particles.mass.data(),  with_rows ? rows.data() : nullptr};
   }
 };
 
@@ -77,6 +81,9 @@ const Scene& scene() {
         (sim.neighbour_search().list_offset(out.box, out.geometry_step) - build.offset) /
         out.box.ly();
     const Particles& p = out.particles;
+    out.rows.assign(kKinematicRow * padded_size(p.size()), 0.0);
+    pack_kinematic_rows(0, p.size(), p.x.data(), p.y.data(), p.vx.data(), p.vy.data(),
+                        out.rows.data());
     for (std::size_t c = 0; c < out.list.size(); ++c) {
       const std::int32_t i = out.list.i[c], j = out.list.j[c];
       const std::uint8_t k = out.list.shift[c];
@@ -107,11 +114,11 @@ benchmark::Counter ns_per(benchmark::State& state, double items) {
 // (a) The contact kernel over the whole list. The history is restored before every call
 // (outside the timed region) so that each call sees the same contacts and the same
 // sliding pattern; otherwise the history would grow by v_t dt per call.
-void BM_ContactKernel(benchmark::State& state, KernelIsa isa) {
+void BM_ContactKernel(benchmark::State& state, KernelIsa isa, bool rows) {
   const Scene& s = scene();
   VerletList list = s.list;
   const PairView pairs = list.view();
-  const ParticleView particles = s.view();
+  const ParticleView particles = s.view(rows);
   const ContactKernelFn kernel = select_contact_kernel(isa, true, false);
   const std::size_t n = list.size();
   for (auto _ : state) {
@@ -268,9 +275,13 @@ int main(int argc, char** argv) {
   for (KernelIsa isa :
        {KernelIsa::reference, KernelIsa::sse2, KernelIsa::avx2, KernelIsa::avx512}) {
     if (!isa_available(isa)) continue;
-    const std::string name = std::string("BM_ContactKernel/isa:") + isa_name(isa);
-    benchmark::RegisterBenchmark(name.c_str(), BM_ContactKernel, isa)
-        ->Unit(benchmark::kMicrosecond);
+    for (bool rows : {false, true}) {
+      if (rows && isa == KernelIsa::reference) continue;  // it reads the arrays
+      const std::string name = std::string("BM_ContactKernel/isa:") + isa_name(isa) +
+                               (rows ? "/load:rows" : "/load:gather");
+      benchmark::RegisterBenchmark(name.c_str(), BM_ContactKernel, isa, rows)
+          ->Unit(benchmark::kMicrosecond);
+    }
   }
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

@@ -26,6 +26,9 @@ struct ParticleView {
   const double* omega;
   const double* radius;
   const double* mass;
+  /// Optional copy of (x, y, vx, vy) as 32-byte rows (kinematic_rows.hpp), aligned to 32
+  /// bytes; the vector kernels load from it when present, else they gather.
+  const double* rows = nullptr;
 };
 
 /// The Verlet list as the kernel sees it: candidate pairs, their dense tangential history

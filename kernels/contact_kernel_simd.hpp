@@ -19,6 +19,7 @@
 
 #include "contact_kernel_scalar.hpp"
 #include "contact_sample_buffer.hpp"
+#include "kinematic_rows.hpp"
 
 namespace dstmd {
 
@@ -119,6 +120,83 @@ struct ShiftLookup<xsimd::avx512f> {
 };
 #endif
 
+/// Whether the kernel for A loads the kinematic rows (when given) instead of gathering.
+/// Measured (bench_kernels, load:rows against load:gather): AVX-512 1.7x faster per pair,
+/// AVX2 the same; the scalar-load version below is 3x slower for SSE2 than its gathers
+/// (store-forwarding stalls), so SSE2 keeps gathering.
+template <class A>
+inline constexpr bool kLoadsRows = false;
+
+/// x, y, vx, vy of the W particles idx[0..valid) (missing lanes read particle 0), from
+/// the kinematic rows. Generic version: scalar loads.
+template <class A>
+struct Kinematics {
+  using B = xsimd::batch<double, A>;
+  static constexpr std::size_t W = B::size;
+  B x, y, vx, vy;
+  void load_rows(const double* rows, const std::int32_t* idx, std::size_t valid) {
+    alignas(64) double v[4][W];
+    for (std::size_t l = 0; l < W; ++l) {
+      const double* r = rows + kKinematicRow * static_cast<std::size_t>(l < valid ? idx[l] : 0);
+      for (std::size_t f = 0; f < 4; ++f) v[f][l] = r[f];
+    }
+    x = B::load_aligned(v[0]);
+    y = B::load_aligned(v[1]);
+    vx = B::load_aligned(v[2]);
+    vy = B::load_aligned(v[3]);
+  }
+};
+
+#if defined(__AVX512F__)
+template <>
+inline constexpr bool kLoadsRows<xsimd::avx512f> = true;
+
+/// AVX-512: rows l and l + 4 share a register, then a 4 x 4 transpose within 128-bit lanes
+/// and one two-source permute per field (12 shuffles for 8 particles, 4 fields).
+template <>
+inline void Kinematics<xsimd::avx512f>::load_rows(const double* rows, const std::int32_t* idx,
+                                                  std::size_t valid) {
+  auto row = [&](std::size_t l) {
+    return _mm256_load_pd(rows + kKinematicRow * static_cast<std::size_t>(l < valid ? idx[l] : 0));
+  };
+  const __m512d a0 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(0)), row(4), 1);
+  const __m512d a1 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(1)), row(5), 1);
+  const __m512d a2 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(2)), row(6), 1);
+  const __m512d a3 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(3)), row(7), 1);
+  // b0 = x0 x1 vx0 vx1 | x4 x5 vx4 vx5, b1 the same for y, b2 and b3 for rows 2,3,6,7.
+  const __m512d b0 = _mm512_unpacklo_pd(a0, a1), b1 = _mm512_unpackhi_pd(a0, a1);
+  const __m512d b2 = _mm512_unpacklo_pd(a2, a3), b3 = _mm512_unpackhi_pd(a2, a3);
+  const __m512i first = _mm512_setr_epi64(0, 1, 8, 9, 4, 5, 12, 13);
+  const __m512i second = _mm512_setr_epi64(2, 3, 10, 11, 6, 7, 14, 15);
+  x = _mm512_permutex2var_pd(b0, first, b2);
+  vx = _mm512_permutex2var_pd(b0, second, b2);
+  y = _mm512_permutex2var_pd(b1, first, b3);
+  vy = _mm512_permutex2var_pd(b1, second, b3);
+}
+#endif
+
+#if defined(__AVX2__)
+template <>
+inline constexpr bool kLoadsRows<xsimd::fma3<xsimd::avx2>> = true;
+
+/// AVX2: a 4 x 4 transpose (8 shuffles for 4 particles, 4 fields).
+template <>
+inline void Kinematics<xsimd::fma3<xsimd::avx2>>::load_rows(const double* rows,
+                                                            const std::int32_t* idx,
+                                                            std::size_t valid) {
+  auto row = [&](std::size_t l) {
+    return _mm256_load_pd(rows + kKinematicRow * static_cast<std::size_t>(l < valid ? idx[l] : 0));
+  };
+  const __m256d r0 = row(0), r1 = row(1), r2 = row(2), r3 = row(3);
+  const __m256d b0 = _mm256_unpacklo_pd(r0, r1), b1 = _mm256_unpackhi_pd(r0, r1);
+  const __m256d b2 = _mm256_unpacklo_pd(r2, r3), b3 = _mm256_unpackhi_pd(r2, r3);
+  x = _mm256_permute2f128_pd(b0, b2, 0x20);
+  vx = _mm256_permute2f128_pd(b0, b2, 0x31);
+  y = _mm256_permute2f128_pd(b1, b3, 0x20);
+  vy = _mm256_permute2f128_pd(b1, b3, 0x31);
+}
+#endif
+
 /// 1/sqrt(x) for x > 0. Generic: a square root and a division (each correctly rounded).
 template <class A>
 inline xsimd::batch<double, A> reciprocal_sqrt(const xsimd::batch<double, A>& x) {
@@ -176,8 +254,15 @@ void contact_forces_simd(const ParticleView& p, const PairView& pairs, std::size
     bi.load(pairs.i + c, valid);
     bj.load(pairs.j + c, valid);
     bk.load(pairs.shift + c, valid);
-    const B xi = bi.gather(p.x), yi = bi.gather(p.y);
-    const B xj = bj.gather(p.x), yj = bj.gather(p.y);
+    Kinematics<A> ki, kj;
+    if (kLoadsRows<A> && p.rows) {
+      ki.load_rows(p.rows, pairs.i + c, valid);
+      kj.load_rows(p.rows, pairs.j + c, valid);
+    } else {
+      ki = {bi.gather(p.x), bi.gather(p.y), bi.gather(p.vx), bi.gather(p.vy)};
+      kj = {bj.gather(p.x), bj.gather(p.y), bj.gather(p.vx), bj.gather(p.vy)};
+    }
+    const B xi = ki.x, yi = ki.y, xj = kj.x, yj = kj.y;
     const B sx = bk.x(shifts), sy = bk.y(shifts);
     const B delx = xi - (xj + sx);
     const B dely = yi - (yj + sy);
@@ -207,8 +292,8 @@ void contact_forces_simd(const ParticleView& p, const PairView& pairs, std::size
     const B rsqinv = rinv * rinv;
 
     const B svx = bk.vx(shifts);
-    const B vr1 = bi.gather(p.vx) - (bj.gather(p.vx) + svx);
-    const B vr2 = bi.gather(p.vy) - bj.gather(p.vy);
+    const B vr1 = ki.vx - (kj.vx + svx);
+    const B vr2 = ki.vy - kj.vy;
     const B vnnr = xsimd::fma(vr1, delx, vr2 * dely);
     const B vn_scaled = vnnr * rsqinv;
     const B vt1 = xsimd::fnma(delx, vn_scaled, vr1);  // vr1 - delx vnnr / r^2

@@ -33,6 +33,7 @@ void Simulation::maybe_rebuild(std::int64_t geometry_step) {
   if (rebuild) {
     const NeighbourSearch::WrapResult w = search_.rebuild(particles_, box_, geometry_step, list_);
     crossings_ += w.crossings;
+    rows_current_ = false;  // wrapped and possibly re-sorted
     wrap_energy_ += w.kinetic_energy_change;
   }
 }
@@ -53,6 +54,7 @@ void Simulation::kick_drift() {
   const double gamma = reference ? search_.strain_since_build(box_, step_) : 0.0;
   const std::int64_t chunks = (n + kParticleChunk - 1) / kParticleChunk;
   std::vector<DisplacementMaxima>& per_chunk = chunk_maxima_;
+  kinematic_rows_.resize(kKinematicRow * padded_size(p.size()));
   per_chunk.assign(static_cast<std::size_t>(chunks), DisplacementMaxima{});
 #pragma omp parallel for schedule(static)
   for (std::int64_t k = 0; k < chunks; ++k) {
@@ -63,10 +65,28 @@ void Simulation::kick_drift() {
                       p.x.data(), p.y.data(), reference ? build.x.data() : nullptr,
                       reference ? build.y.data() : nullptr, gamma,
                       per_chunk[static_cast<std::size_t>(k)]);
+    // The kernel's copy of the new state, while the chunk is in cache.
+    pack_kinematic_rows(static_cast<std::size_t>(b), chunk_end(b, n), p.x.data(), p.y.data(),
+                        p.vx.data(), p.vy.data(), kinematic_rows_.data());
   }
+  rows_current_ = true;
   displacement_ = DisplacementMaxima{};
   for (const auto& m : per_chunk) displacement_.merge(m);  // order-independent maxima
   displacement_valid_ = reference;
+}
+
+void Simulation::refresh_kinematic_rows() {
+  if (rows_current_) return;
+  Particles& p = particles_;
+  const std::int64_t n = static_cast<std::int64_t>(p.size());
+  kinematic_rows_.resize(kKinematicRow * padded_size(p.size()));
+  const std::int64_t chunks = (n + kParticleChunk - 1) / kParticleChunk;
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < chunks; ++k) {
+    const std::int64_t b = k * kParticleChunk;
+    pack_kinematic_rows(static_cast<std::size_t>(b), chunk_end(b, n), p.x.data(), p.y.data(),
+                        p.vx.data(), p.vy.data(), kinematic_rows_.data());
+  }
 }
 
 void Simulation::reduce(bool kick_after) {

@@ -15,6 +15,7 @@
 #include "contact_kernel_dispatch.hpp"
 #include "contact_kernel_scalar.hpp"
 #include "contact_law.hpp"
+#include "kinematic_rows.hpp"
 #include "lees_edwards_box.hpp"
 #include "neighbour_search.hpp"
 #include "pair_force_reduction.hpp"
@@ -118,6 +119,7 @@ class Simulation {
   void maybe_rebuild(std::int64_t geometry_step);
   void kick_drift();
   void reduce(bool kick_after);
+  void refresh_kinematic_rows();
 
   Particles particles_;
   LeesEdwardsBox box_;
@@ -128,6 +130,10 @@ class Simulation {
   DisplacementMaxima displacement_;  ///< measured by kick_drift() for the rebuild decision
   std::vector<DisplacementMaxima> chunk_maxima_;  ///< per-chunk scratch of kick_drift()
   bool displacement_valid_ = false;
+  // (x, y, vx, vy) rows for the vector kernels (kinematic_rows.hpp), written by
+  // kick_drift() and, when stale, before a force evaluation.
+  aligned_vector<double> kinematic_rows_;
+  bool rows_current_ = false;  ///< rows match the arrays; cleared after every evaluation
   std::vector<ContactSampleBuffer> samples_;  ///< one per kernel chunk, at sampling steps
   std::int64_t step_ = 0;
   std::int64_t crossings_ = 0;
@@ -145,9 +151,10 @@ void Simulation::evaluate_forces(Hook& hook) {
   const ShiftTable shifts =
       ShiftTable::make(box_.lx(), box_.ly(), search_.list_offset(box_, geometry_step),
                        box_.boundary_velocity());
+  refresh_kinematic_rows();
   const ParticleView pv{particles_.x.data(),     particles_.y.data(),      particles_.vx.data(),
                         particles_.vy.data(),    particles_.omega.data(),  particles_.radius.data(),
-                        particles_.mass.data()};
+                        particles_.mass.data(),  kinematic_rows_.data()};
   const PairView pairs = list_.view();
   const std::size_t npairs = list_.size();
   constexpr std::size_t kChunk = 512;  // a multiple of every vector width
@@ -170,6 +177,7 @@ void Simulation::evaluate_forces(Hook& hook) {
   if constexpr (Hook::enabled)
     for (std::int64_t b = 0; b < chunks; ++b) samples_[b].replay(hook);
   reduce(KickAfter);
+  rows_current_ = false;  // the kick changed v; and callers may edit the particles next
   forces_valid_ = true;
 }
 

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "contact_kernel_dispatch.hpp"
+#include "kinematic_rows.hpp"
 #include "neighbour_search.hpp"
 #include "shift_table.hpp"
 #include "simulation.hpp"
@@ -67,6 +68,21 @@ std::vector<KernelIsa> available_vector_isas() {
   return v;
 }
 
+/// A kernel and how it is fed: rows = the kinematic rows are passed (the vector kernels
+/// that load them then do not gather x, y, vx, vy), else only the arrays.
+struct KernelVariant {
+  KernelIsa isa;
+  bool rows = false;
+  KernelVariant(KernelIsa k, bool r = false) : isa(k), rows(r) {}  // NOLINT: implicit
+};
+
+std::vector<KernelVariant> available_vector_variants() {
+  std::vector<KernelVariant> v;
+  for (KernelIsa k : available_vector_isas())
+    for (bool rows : {false, true}) v.emplace_back(k, rows);
+  return v;
+}
+
 using test::SplitMix;
 
 /// mu = 0.1 so that the random velocities make part of the contacts slide.
@@ -96,10 +112,17 @@ struct KernelScene {
   std::int64_t geometry_step = 0;  ///< the step whose offset the shift table holds
   std::vector<bool> touching;      ///< r^2 < (R_i + R_j)^2, in the kernels' arithmetic
 
-  ParticleView view() const {
+  mutable aligned_vector<double> rows;  ///< packed from the particles by every view(true)
+
+  ParticleView view(bool with_rows = false) const {
+    if (with_rows) {
+      rows.assign(kKinematicRow * padded_size(particles.size()), 0.0);
+      pack_kinematic_rows(0, particles.size(), particles.x.data(), particles.y.data(),
+                          particles.vx.data(), particles.vy.data(), rows.data());
+    }
     return ParticleView{particles.x.data(),     particles.y.data(),      particles.vx.data(),
                         particles.vy.data(),    particles.omega.data(),  particles.radius.data(),
-                        particles.mass.data()};
+                        particles.mass.data(),  with_rows ? rows.data() : nullptr};
   }
   std::size_t touching_count() const {
     return static_cast<std::size_t>(std::count(touching.begin(), touching.end(), true));
@@ -169,15 +192,15 @@ struct KernelRun {
   ContactSampleBuffer samples;
 };
 
-KernelRun run_kernel(KernelIsa isa, bool update, bool record, const KernelScene& s,
+KernelRun run_kernel(KernelVariant v, bool update, bool record, const KernelScene& s,
                      const VerletList& input, std::size_t begin, std::size_t end) {
   KernelRun out{input, {}};
   const PairView pairs = out.list.view();
-  select_contact_kernel(isa, update, record)(s.view(), pairs, begin, end, s.shifts, s.law, kDt,
-                                             record ? &out.samples : nullptr);
+  select_contact_kernel(v.isa, update, record)(s.view(v.rows), pairs, begin, end, s.shifts,
+                                               s.law, kDt, record ? &out.samples : nullptr);
   return out;
 }
-KernelRun run_kernel(KernelIsa isa, bool update, bool record, const KernelScene& s,
+KernelRun run_kernel(KernelVariant isa, bool update, bool record, const KernelScene& s,
                      const VerletList& input) {
   return run_kernel(isa, update, record, s, input, 0, input.size());
 }
@@ -327,7 +350,7 @@ std::vector<bool> sliding_disagreements(const ContactSampleBuffer& simd,
   return differ;
 }
 
-class KernelVsReference : public ::testing::TestWithParam<KernelIsa> {};
+class KernelVsReference : public ::testing::TestWithParam<KernelVariant> {};
 
 TEST_P(KernelVsReference, SceneHasImagesTouchingAndSlidingContacts) {
   const KernelScene& s = kernel_scene();
@@ -355,7 +378,7 @@ TEST_P(KernelVsReference, EveryPairWithinUlpsOfTheForceScale) {
     std::size_t sliding = 0;
     const std::vector<bool> skip =
         sliding_disagreements(simd.samples, ref.samples, s.list.size(), s.law, &sliding);
-    const std::string what = std::string(isa_name(GetParam())) + (update ? " update" : " setup");
+    const std::string what = std::string(isa_name(GetParam().isa)) + (update ? " update" : " setup");
     const UlpDeviation d = compare_in_ulps(simd.list, ref.list, scene_scales(update), skip, what);
     std::printf("%-13s max deviation in ulps of the RMS: fx %.2f fy %.2f torque %.2f hx %.2f "
                 "hy %.2f (%zu sliding, %zu flags differ)\n",
@@ -403,7 +426,7 @@ TEST_P(KernelVsReference, OddPairCountsMaskTheRemainderLanes) {
   // index 0, the image at (-2 Lx - s, -Ly), which never touches: the kernel's lane mask is a
   // second line of defence, and a mutation that drops it is not visible here.)
   const KernelScene& s = kernel_scene();
-  const std::size_t w = isa_width(GetParam());
+  const std::size_t w = isa_width(GetParam().isa);
   std::vector<std::size_t> by_height(s.particles.size());
   for (std::size_t a = 0; a < by_height.size(); ++a) by_height[a] = a;
   std::sort(by_height.begin(), by_height.end(),
@@ -441,7 +464,7 @@ TEST_P(KernelVsReference, RangesStartingAtBatchBoundariesComposeBitwise) {
   // uneven chunks (multiples of W) run in reverse order must give the whole-list result
   // bitwise, and a chunk must leave every pair outside it untouched.
   const KernelScene& s = kernel_scene();
-  const std::size_t w = isa_width(GetParam());
+  const std::size_t w = isa_width(GetParam().isa);
   const std::size_t n = s.list.size();
   for (bool update : {true, false}) {
     const KernelRun whole = run_kernel(GetParam(), update, false, s, s.list);
@@ -450,9 +473,9 @@ TEST_P(KernelVsReference, RangesStartingAtBatchBoundariesComposeBitwise) {
     cuts.push_back(n);
     KernelRun pieces{s.list, {}};
     const PairView pairs = pieces.list.view();
-    const ContactKernelFn fn = select_contact_kernel(GetParam(), update, false);
+    const ContactKernelFn fn = select_contact_kernel(GetParam().isa, update, false);
     for (std::size_t k = cuts.size() - 1; k > 0; --k)
-      fn(s.view(), pairs, cuts[k - 1], cuts[k], s.shifts, s.law, kDt, nullptr);
+      fn(s.view(GetParam().rows), pairs, cuts[k - 1], cuts[k], s.shifts, s.law, kDt, nullptr);
     for (int q = 0; q < 5; ++q)
       EXPECT_TRUE(bitwise_equal(quantity(pieces.list, q), quantity(whole.list, q), n))
           << kQuantity[q];
@@ -480,7 +503,7 @@ TEST_P(KernelVsReference, RangeEndingInsideABatchWritesNothingPastItsEnd) {
   // of the pairs [end, roundup(end, W)).) Inside the range the results are those of the
   // whole-list call, bitwise.
   const KernelScene& s = kernel_scene();
-  const std::size_t w = isa_width(GetParam());
+  const std::size_t w = isa_width(GetParam().isa);
   const std::size_t n = s.list.size();
   for (bool update : {true, false})
     for (bool record : {true, false}) {
@@ -519,7 +542,7 @@ TEST_P(KernelVsReference, EmptyListAndEmptyRangesTouchNothing) {
       EXPECT_TRUE(out.samples.contacts.empty());
       EXPECT_TRUE(out.samples.separations.empty());
       // An empty range inside a full list.
-      const std::size_t at = 8 * isa_width(GetParam());
+      const std::size_t at = 8 * isa_width(GetParam().isa);
       out = run_kernel(GetParam(), update, record, s, s.list, at, at);
       for (int q = 0; q < 5; ++q)
         EXPECT_TRUE(bitwise_equal(quantity(out.list, q), quantity(s.list, q), s.list.size()));
@@ -566,11 +589,12 @@ TEST_P(KernelVsReference, SinglePairLists) {
 
 /// Record mode computes the same records bitwise as the plain kernel, and its samples agree
 /// with the records.
-void check_record_mode(KernelIsa isa) {
+void check_record_mode(KernelVariant variant) {
+  const KernelIsa isa = variant.isa;
   const KernelScene& s = kernel_scene();
   for (bool update : {true, false}) {
-    const KernelRun plain = run_kernel(isa, update, false, s, s.list);
-    const KernelRun rec = run_kernel(isa, update, true, s, s.list);
+    const KernelRun plain = run_kernel(variant, update, false, s, s.list);
+    const KernelRun rec = run_kernel(variant, update, true, s, s.list);
     const std::size_t n = s.list.size();
     for (int q = 0; q < 5; ++q)
       EXPECT_TRUE(bitwise_equal(quantity(rec.list, q), quantity(plain.list, q), n))
@@ -614,6 +638,19 @@ void check_record_mode(KernelIsa isa) {
       EXPECT_EQ(sep.xi_x, s.list.history_x[sep.pair]);
       EXPECT_EQ(sep.xi_y, s.list.history_y[sep.pair]);
     }
+  }
+}
+
+TEST_P(KernelVsReference, KinematicRowsAndGathersGiveBitwiseTheSameRecords) {
+  // The loads differ, the arithmetic does not: the results must be identical bit for bit.
+  const KernelScene& s = kernel_scene();
+  const KernelIsa isa = GetParam().isa;
+  for (bool update : {true, false}) {
+    const KernelRun gathered = run_kernel(KernelVariant(isa, false), update, false, s, s.list);
+    const KernelRun rows = run_kernel(KernelVariant(isa, true), update, false, s, s.list);
+    for (int q = 0; q < 5; ++q)
+      EXPECT_TRUE(bitwise_equal(quantity(rows.list, q), quantity(gathered.list, q), s.list.size()))
+          << isa_name(isa) << " " << kQuantity[q];
   }
 }
 
@@ -742,8 +779,12 @@ std::string isa_test_name(const ::testing::TestParamInfo<KernelIsa>& info) {
   return isa_name(info.param);
 }
 
-INSTANTIATE_TEST_SUITE_P(Isa, KernelVsReference, ::testing::ValuesIn(available_vector_isas()),
-                         isa_test_name);
+std::string variant_test_name(const ::testing::TestParamInfo<KernelVariant>& info) {
+  return std::string(isa_name(info.param.isa)) + (info.param.rows ? "_rows" : "_gather");
+}
+
+INSTANTIATE_TEST_SUITE_P(Isa, KernelVsReference, ::testing::ValuesIn(available_vector_variants()),
+                         variant_test_name);
 INSTANTIATE_TEST_SUITE_P(Isa, TrajectoryVsReference,
                          ::testing::ValuesIn(available_vector_isas()), isa_test_name);
 
