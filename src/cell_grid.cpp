@@ -53,7 +53,28 @@ void CellGrid::bin(const double* x, const double* y, std::size_t n, const LeesEd
 void CellGrid::candidate_pairs(const double* x, const double* y, const double* radius,
                                double offset, double skin,
                                std::vector<CandidatePair>& out) const {
+  // Rows are scanned in fixed blocks over the threads, each block into its own buffer;
+  // concatenated in block order the output is the serial order for any thread count.
+  constexpr int kRowsPerBlock = 2;
+  const int blocks = (ny_ + kRowsPerBlock - 1) / kRowsPerBlock;
+  block_pairs_.resize(static_cast<std::size_t>(blocks));
+#pragma omp parallel for schedule(static)
+  for (int b = 0; b < blocks; ++b) {
+    std::vector<CandidatePair>& part = block_pairs_[static_cast<std::size_t>(b)];
+    part.clear();
+    const int last = (b + 1) * kRowsPerBlock < ny_ ? (b + 1) * kRowsPerBlock : ny_;
+    scan_rows(x, y, radius, offset, skin, b * kRowsPerBlock, last, part);
+  }
+  std::size_t total = 0;
+  for (const auto& part : block_pairs_) total += part.size();
   out.clear();
+  out.reserve(total);
+  for (const auto& part : block_pairs_) out.insert(out.end(), part.begin(), part.end());
+}
+
+void CellGrid::scan_rows(const double* x, const double* y, const double* radius, double offset,
+                         double skin, int first_row, int end_row,
+                         std::vector<CandidatePair>& out) const {
   const double lx = box_.lx(), ly = box_.ly();
   // Offset in units of columns: the image of bottom-row column c lies over columns
   // c + a (+ a fraction). See the header for the 4-column stencil.
@@ -70,7 +91,7 @@ void CellGrid::candidate_pairs(const double* x, const double* y, const double* r
                        shift_index(kx, ky)});
     }
   };
-  for (int cy = 0; cy < ny_; ++cy) {
+  for (int cy = first_row; cy < end_row; ++cy) {
     for (int cx = 0; cx < nx_; ++cx) {
       const int c = cy * nx_ + cx;
       for (std::size_t q = start_[c]; q < start_[c + 1]; ++q) {

@@ -32,7 +32,8 @@ class CellGrid {
   const std::vector<std::uint32_t>& cell_order() const { return order_; }
 
   /// All pairs (i, j-image) with |r_ij| < radius_i + radius_j + skin, each once, for the
-  /// offset `offset` (in [0, Lx)). Pairs are emitted cell by cell in a fixed order.
+  /// offset `offset` (in [0, Lx)). Pairs are emitted cell by cell in a fixed order (the
+  /// same for any thread count; rows are scanned in parallel). Not reentrant.
   void candidate_pairs(const double* x, const double* y, const double* radius, double offset,
                        double skin, std::vector<CandidatePair>& out) const;
 
@@ -41,11 +42,15 @@ class CellGrid {
 
  private:
   int cell_of(double x, double y) const;
+  /// Pairs found from the cells of rows [first_row, end_row), appended in scan order.
+  void scan_rows(const double* x, const double* y, const double* radius, double offset,
+                 double skin, int first_row, int end_row, std::vector<CandidatePair>& out) const;
   LeesEdwardsBox box_;
   int nx_ = 0, ny_ = 0;
   double wx_ = 0, wy_ = 0;
   std::vector<std::uint32_t> start_;  // cell c holds order_[start_[c] .. start_[c+1])
   std::vector<std::uint32_t> order_;
+  mutable std::vector<std::vector<CandidatePair>> block_pairs_;  // scratch of candidate_pairs
 };
 
 /// O(N^2) reference: every pair with its minimum image, |r_ij| < R_i + R_j + skin.

@@ -96,13 +96,17 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
     std::vector<std::uint32_t> fill(group.begin(), group.end() - 1);
     for (const CandidatePair& cp : candidates_) sorted_[fill[cp.i]++] = cp;
   }
-  for (std::size_t a = 0; a < n; ++a)
+  const std::int64_t ni = static_cast<std::int64_t>(n);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t a = 0; a < ni; ++a)
     std::sort(sorted_.begin() + group[a], sorted_.begin() + group[a + 1],
               [&](const CandidatePair& u, const CandidatePair& v) {
                 return std::pair(p.id[u.j], u.shift) < std::pair(p.id[v.j], v.shift);
               });
   list.resize(sorted_.size());
-  for (std::size_t c = 0; c < sorted_.size(); ++c) {
+  const std::int64_t np = static_cast<std::int64_t>(sorted_.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t c = 0; c < np; ++c) {
     const CandidatePair& cp = sorted_[c];
     list.i[c] = cp.i;
     list.j[c] = cp.j;
@@ -136,7 +140,8 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
     const std::int32_t partner = (e & 1u) ? list.i[c] : list.j[c];
     return std::pair<std::int64_t, int>(p.id[partner], list.shift[c]);
   };
-  for (std::size_t a = 0; a < n; ++a)
+#pragma omp parallel for schedule(static)
+  for (std::int64_t a = 0; a < ni; ++a)
     std::sort(list.incident.begin() + list.incident_start[a],
               list.incident.begin() + list.incident_start[a + 1],
               [&](std::uint32_t e1, std::uint32_t e2) { return partner_key(e1) < partner_key(e2); });
