@@ -398,21 +398,42 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
   const std::int64_t progress_every = std::max<std::int64_t>(1, total / 10);
   const auto t0 = Clock::now();
   const auto elapsed = [&]() { return std::chrono::duration<double>(Clock::now() - t0).count(); };
-  for (std::int64_t done = 0; done < total; ++done) {
-    const std::int64_t step = sim->step_count() + 1;
-    if (obs && is_multiple(step, p.observables->every)) {
+  const auto sampled = [&](std::int64_t step) {
+    return obs && is_multiple(step, p.observables->every);
+  };
+  // Something to do after the step that leaves `done` steps completed.
+  const auto calibration_due = [&](std::int64_t done) {
+    return log && done == calibration && calibration < total;
+  };
+  const auto progress_due = [&](std::int64_t done) {
+    return log && done % progress_every == 0 && done < total && done > calibration;
+  };
+  const auto stop_after = [&](std::int64_t step, std::int64_t done) {
+    return (dump && is_multiple(step, p.dump->every)) ||
+           (p.checkpoint && (is_multiple(step, p.checkpoint->every) || step == last_step)) ||
+           calibration_due(done) || progress_due(done);
+  };
+  for (std::int64_t done = 0; done < total;) {
+    const std::int64_t next = sim->step_count() + 1;
+    if (sampled(next)) {
       observables_hook.reset();
       sim->step(observables_hook);
       obs->write(observables_hook.finish(*sim));
+      ++done;
     } else {
-      sim->step();
+      // Plain steps up to the next one that is sampled or followed by an output: one
+      // Simulation::run call, which fuses each step's last pass into the next step's first.
+      std::int64_t k = 1;
+      while (done + k < total && !stop_after(next + k - 1, done + k) && !sampled(next + k)) ++k;
+      sim->run(k);
+      done += k;
     }
+    const std::int64_t step = sim->step_count();
     if (dump && is_multiple(step, p.dump->every)) write_dump(step);
     if (p.checkpoint && (is_multiple(step, p.checkpoint->every) || step == last_step))
       checkpoint_now();
 
-    if (!log) continue;
-    if (done + 1 == calibration && calibration < total) {
+    if (calibration_due(done)) {
       const double t = elapsed();
       const double per_step = t / static_cast<double>(calibration);
       *log << fmt::format(
@@ -421,13 +442,12 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
                   calibration, format_seconds(t), 1e9 * per_step / static_cast<double>(n),
                   format_seconds(per_step * static_cast<double>(total)), total)
            << std::endl;
-    } else if ((done + 1) % progress_every == 0 && done + 1 < total && done + 1 > calibration) {
+    } else if (progress_due(done)) {
       const double t = elapsed();
-      const double remaining =
-          t / static_cast<double>(done + 1) * static_cast<double>(total - done - 1);
+      const double remaining = t / static_cast<double>(done) * static_cast<double>(total - done);
       *log << fmt::format(
                   "step {} ({:.0f}%), strain {:.6g}, elapsed {}, remaining ~{}, {} list builds",
-                  step, 100.0 * static_cast<double>(done + 1) / static_cast<double>(total),
+                  step, 100.0 * static_cast<double>(done) / static_cast<double>(total),
                   sim->box().strain(step), format_seconds(t), format_seconds(remaining),
                   sim->neighbour_search().builds())
            << std::endl;

@@ -45,7 +45,7 @@ std::size_t chunk_end(std::int64_t b, std::int64_t n) {
 }
 }  // namespace
 
-void Simulation::kick_drift() {
+void Simulation::kick_drift(bool close_previous_step) {
   Particles& p = particles_;
   const std::int64_t n = static_cast<std::int64_t>(p.size());
   const NeighbourSearch::BuildState& build = search_.build_state();
@@ -59,6 +59,9 @@ void Simulation::kick_drift() {
 #pragma omp parallel for schedule(static)
   for (std::int64_t k = 0; k < chunks; ++k) {
     const std::int64_t b = k * kParticleChunk;
+    // Fused: the previous step's reduction and closing half kick of the same particles
+    // (the same operations in the same order as reduce(true) followed by this loop).
+    if (close_previous_step) reduce_chunk(k, true);
     dstmd::kick_drift(static_cast<std::size_t>(b), chunk_end(b, n), settings_.dt,
                       p.half_dt_over_mass.data(), p.half_dt_over_inertia.data(), p.fx.data(),
                       p.fy.data(), p.torque.data(), p.vx.data(), p.vy.data(), p.omega.data(),
@@ -75,6 +78,25 @@ void Simulation::kick_drift() {
   displacement_valid_ = reference;
 }
 
+void Simulation::run(std::int64_t steps) {
+  if (steps <= 0) return;
+  if (!forces_valid_) setup();
+  // Between steps the forces are only needed by the next step's first half kick, so the
+  // reduction + closing kick of step k shares a pass with the opening kick + drift of
+  // step k + 1; the last step closes normally and leaves the complete state.
+  kick_drift(false);
+  NoHook none;
+  for (std::int64_t k = 0; k < steps; ++k) {
+    if (k > 0) kick_drift(true);
+    compute_pair_records<true>(none);
+    forces_valid_ = false;  // records computed, not yet reduced
+    ++step_;
+  }
+  reduce(true);
+  rows_current_ = false;
+  forces_valid_ = true;
+}
+
 void Simulation::refresh_kinematic_rows() {
   if (rows_current_) return;
   Particles& p = particles_;
@@ -89,28 +111,31 @@ void Simulation::refresh_kinematic_rows() {
   }
 }
 
-void Simulation::reduce(bool kick_after) {
+void Simulation::reduce_chunk(std::int64_t k, bool kick_after) {
   Particles& p = particles_;
   const PairRecordView r{list_.force_x.data(), list_.force_y.data(), list_.torque_unit.data(),
                          list_.incident_start.data(), list_.incident.data()};
   const std::int64_t n = static_cast<std::int64_t>(p.size());
   const double drag = settings_.viscous_damping;
+  const std::size_t b = static_cast<std::size_t>(k * kParticleChunk), e = chunk_end(k * kParticleChunk, n);
+  reduce_pair_forces(r, p.radius.data(), p.fx.data(), p.fy.data(), p.torque.data(), b, e);
+  if (drag != 0.0) {
+    // LAMMPS fix viscous (post_force): f -= gamma v with the half-step velocity.
+    for (std::size_t a = b; a < e; ++a) {
+      p.fx[a] -= drag * p.vx[a];
+      p.fy[a] -= drag * p.vy[a];
+    }
+  }
+  if (kick_after)
+    half_kick(b, e, p.half_dt_over_mass.data(), p.half_dt_over_inertia.data(), p.fx.data(),
+              p.fy.data(), p.torque.data(), p.vx.data(), p.vy.data(), p.omega.data());
+}
+
+void Simulation::reduce(bool kick_after) {
+  const std::int64_t n = static_cast<std::int64_t>(particles_.size());
   const std::int64_t chunks = (n + kParticleChunk - 1) / kParticleChunk;
 #pragma omp parallel for schedule(static)
-  for (std::int64_t k = 0; k < chunks; ++k) {
-    const std::size_t b = static_cast<std::size_t>(k * kParticleChunk), e = chunk_end(k * kParticleChunk, n);
-    reduce_pair_forces(r, p.radius.data(), p.fx.data(), p.fy.data(), p.torque.data(), b, e);
-    if (drag != 0.0) {
-      // LAMMPS fix viscous (post_force): f -= gamma v with the half-step velocity.
-      for (std::size_t a = b; a < e; ++a) {
-        p.fx[a] -= drag * p.vx[a];
-        p.fy[a] -= drag * p.vy[a];
-      }
-    }
-    if (kick_after)
-      half_kick(b, e, p.half_dt_over_mass.data(), p.half_dt_over_inertia.data(), p.fx.data(),
-                p.fy.data(), p.torque.data(), p.vx.data(), p.vy.data(), p.omega.data());
-  }
+  for (std::int64_t k = 0; k < chunks; ++k) reduce_chunk(k, kick_after);
 }
 
 void Simulation::rescale_box(double factor_x, double factor_y) {

@@ -57,9 +57,9 @@ class Simulation {
     NoHook none;
     step(none);
   }
-  void run(std::int64_t steps) {
-    for (std::int64_t k = 0; k < steps; ++k) step();
-  }
+  /// `steps` plain steps (no hook): bitwise the same as calling step() that many times,
+  /// with the reduction of each step fused into the next step's first pass.
+  void run(std::int64_t steps);
 
   /// Re-evaluate forces at the current state without touching the history, with a hook
   /// (for analyses at the current step). The stored forces are overwritten with equal values
@@ -116,9 +116,15 @@ class Simulation {
   /// the reduction pass (a time step); false for setup and analysis evaluations.
   template <bool UpdateHistory, bool KickAfter, class Hook>
   void evaluate_forces(Hook& hook);
+  /// Rebuild if due, then the contact kernel over all pairs: the per-pair records.
+  template <bool UpdateHistory, class Hook>
+  void compute_pair_records(Hook& hook);
   void maybe_rebuild(std::int64_t geometry_step);
-  void kick_drift();
+  /// First half of a step; close_previous_step: reduce the pending records and apply the
+  /// previous step's closing half kick in the same pass.
+  void kick_drift(bool close_previous_step);
   void reduce(bool kick_after);
+  void reduce_chunk(std::int64_t chunk, bool kick_after);
   void refresh_kinematic_rows();
 
   Particles particles_;
@@ -145,6 +151,14 @@ class Simulation {
 
 template <bool UpdateHistory, bool KickAfter, class Hook>
 void Simulation::evaluate_forces(Hook& hook) {
+  compute_pair_records<UpdateHistory>(hook);
+  reduce(KickAfter);
+  rows_current_ = false;  // the kick changed v; and callers may edit the particles next
+  forces_valid_ = true;
+}
+
+template <bool UpdateHistory, class Hook>
+void Simulation::compute_pair_records(Hook& hook) {
   // The geometry of the force evaluation made during step n+1 is that of step n.
   const std::int64_t geometry_step = step_;
   maybe_rebuild(geometry_step);
@@ -176,15 +190,12 @@ void Simulation::evaluate_forces(Hook& hook) {
   }
   if constexpr (Hook::enabled)
     for (std::int64_t b = 0; b < chunks; ++b) samples_[b].replay(hook);
-  reduce(KickAfter);
-  rows_current_ = false;  // the kick changed v; and callers may edit the particles next
-  forces_valid_ = true;
 }
 
 template <class Hook>
 void Simulation::step(Hook& hook) {
   if (!forces_valid_) setup();
-  kick_drift();
+  kick_drift(false);
   evaluate_forces<true, true>(hook);
   ++step_;
 }

@@ -37,14 +37,12 @@ StripGrid::StripGrid(double lx, double ly, double target_width)
   if (ratio > 1e8) throw std::invalid_argument("StripGrid: strip width too small for the box");
   n_ = std::max(1, static_cast<int>(std::lround(ratio)));
   w_ = ly / n_;
+  inv_w_ = 1.0 / w_;
 }
 
 int StripGrid::strip_of(double y) const {
-  // Boundaries are k * w exactly as in split_segment(): correct floor's rounding.
-  int k = static_cast<int>(std::floor(y / w_));
-  if (k * w_ > y) --k;
-  if ((k + 1) * w_ <= y) ++k;
-  return std::min(n_ - 1, std::max(0, k));
+  // Boundaries are k * w exactly as in split_segment().
+  return std::min(n_ - 1, std::max(0, unwrapped_strip(y)));
 }
 
 std::vector<StripShare> StripGrid::segment_shares(double y_i, double dy) const {

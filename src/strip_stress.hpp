@@ -80,7 +80,19 @@ class StripGrid {
   std::vector<StripShare> segment_shares(double y_i, double dy) const;
 
  private:
-  double lx_, ly_, target_, w_;
+  /// Index kk of the unwrapped strip [kk w, (kk+1) w) holding y, exact for the boundaries
+  /// k * w: an estimate from y / w (as y times 1/w, without a libm floor; it is off by
+  /// at most one) corrected against the boundaries themselves. |y / w| must fit an int.
+  int unwrapped_strip(double y) const {
+    const double q = y * inv_w_;
+    int kk = static_cast<int>(q);
+    if (kk > q) --kk;
+    if (kk * w_ > y) --kk;
+    if ((kk + 1) * w_ <= y) ++kk;
+    return kk;
+  }
+
+  double lx_, ly_, target_, w_, inv_w_;
   int n_;
 };
 
@@ -205,13 +217,7 @@ void StripGrid::split_segment(double y_i, double dy, Visit&& visit) const {
   }
   // Strips in the unwrapped coordinate: index kk covers [kk w, (kk+1) w) and is strip
   // kk mod n of the primary cell (a segment may reach below 0 or above Ly).
-  auto lower = [this](double y) {
-    int kk = static_cast<int>(std::floor(y / w_));
-    if (kk * w_ > y) --kk;
-    if ((kk + 1) * w_ <= y) ++kk;
-    return kk;
-  };
-  const int first = lower(lo), last = lower(hi);
+  const int first = unwrapped_strip(lo), last = unwrapped_strip(hi);
   for (int kk = first; kk <= last; ++kk) {
     const double a = std::max(lo, kk * w_);
     const double b = std::min(hi, (kk + 1) * w_);

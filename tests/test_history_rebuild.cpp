@@ -4,6 +4,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -21,8 +22,12 @@ struct Outcome {
   std::size_t sliding_or_stuck = 0;
 };
 
+/// How the steps are driven: one Simulation::run call (the reduction of each step fused
+/// into the next step's first pass), one step() call per step, or run() in uneven pieces.
+enum class Driving { run, single_steps, pieces };
+
 Outcome run(double rate, int steps, bool every_step, int sort_every, double v, int threads = 1,
-            int lattice = 20) {
+            int lattice = 20, Driving driving = Driving::run) {
   static const auto small = test::relaxed_scene(20, 20, 1.15, 0.0, 0.0, 3);
   // 64 x 64 disks: ~9500 pairs, i.e. many 512-pair kernel chunks and several particle
   // chunks, so two threads really split the work.
@@ -41,7 +46,14 @@ Outcome run(double rate, int steps, bool every_step, int sort_every, double v, i
   Simulation sim(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, rate, 0.05), s);
   const int saved = omp_get_max_threads();
   omp_set_num_threads(threads);
-  sim.run(steps);
+  if (driving == Driving::run) {
+    sim.run(steps);
+  } else if (driving == Driving::single_steps) {
+    for (int k = 0; k < steps; ++k) sim.step();
+  } else {
+    for (int done = 0, piece = 1; done < steps; done += piece, piece = piece % 37 + 5)
+      sim.run(std::min(piece, steps - done));
+  }
   omp_set_num_threads(saved);
   Outcome r;
   const auto& p = sim.particles();
@@ -105,6 +117,19 @@ TEST(HistoryMigration, WithBoundaryCrossingsTrajectoriesAgreeTo1e9Relative) {
   EXPECT_LT(max_relative_difference(rare, every, 6, fscale), 1e-9);
   EXPECT_LT(max_relative_difference(rare, every, 4, wscale), 1e-9);
   EXPECT_LT(max_relative_difference(rare, every, 7, fscale), 1e-9);
+}
+
+TEST(FusedRun, RunEqualsSingleStepsAndPiecesBitwise) {
+  // With boundary crossings, rebuilds and re-sorting, on two threads: fusing each step's
+  // reduction and closing kick into the next step's pass must not change a bit.
+  const Outcome fused = run(2e-3, 300, false, 2, 2e-3, 2, 64, Driving::run);
+  const Outcome single = run(2e-3, 300, false, 2, 2e-3, 2, 64, Driving::single_steps);
+  const Outcome pieces = run(2e-3, 300, false, 2, 2e-3, 2, 64, Driving::pieces);
+  ASSERT_GT(fused.crossings, 0);
+  ASSERT_GT(fused.builds, 2);
+  EXPECT_EQ(fused.builds, single.builds);
+  EXPECT_TRUE(bitwise_equal(fused, single));
+  EXPECT_TRUE(bitwise_equal(fused, pieces));
 }
 
 TEST(Threads, OneAndTwoThreadsGiveBitwiseIdenticalTrajectories) {
