@@ -26,7 +26,39 @@ const std::vector<std::string>& observable_columns() {
 
 GlobalObservablesHook::GlobalObservablesHook(std::size_t n_particles, double boundary_velocity,
                                              double dt)
-    : boundary_velocity_(boundary_velocity), dt_step_(dt), contacts_per_particle_(n_particles, 0) {}
+    : boundary_velocity_(boundary_velocity), dt_step_(dt), n_particles_(n_particles) {}
+
+void GlobalObservablesHook::Sums::clear_keeping_storage() {
+  std::vector<PowerRecord> keep = std::move(records);
+  keep.clear();
+  *this = Sums{};
+  records = std::move(keep);
+}
+
+void GlobalObservablesHook::Sums::add_sums(const Sums& o) {
+  for (auto [t, u] : {std::pair<Tensor2*, const Tensor2*>{&sn, &o.sn}, {&st, &o.st}}) {
+    t->xx += u->xx;
+    t->xy += u->xy;
+    t->yx += u->yx;
+    t->yy += u->yy;
+  }
+  injected += o.injected;
+  en += o.en;
+  et += o.et;
+  spring_change += o.spring_change;
+  discarded += o.discarded;
+  contacts += o.contacts;
+}
+
+void GlobalObservablesHook::begin_chunks(std::size_t chunks) {
+  if (chunks_.size() < chunks) chunks_.resize(chunks);
+  for (std::size_t k = 0; k < chunks; ++k) chunks_[k].clear_keeping_storage();
+  used_chunks_ = chunks;
+}
+
+void GlobalObservablesHook::end_chunks() {
+  for (std::size_t k = 0; k < used_chunks_; ++k) total_.add_sums(chunks_[k]);
+}
 
 namespace {
 
@@ -42,12 +74,9 @@ double max_radius(const Particles& p) {
 }  // namespace
 
 void GlobalObservablesHook::reset() {
-  sn_ = Tensor2{};
-  st_ = Tensor2{};
-  injected_ = en_ = et_ = spring_change_ = discarded_ = 0.0;
-  contacts_ = 0;
-  std::fill(contacts_per_particle_.begin(), contacts_per_particle_.end(), 0);
-  records_.clear();
+  total_.clear_keeping_storage();
+  for (std::size_t k = 0; k < used_chunks_; ++k) chunks_[k].clear_keeping_storage();
+  used_chunks_ = 0;
 }
 
 GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
@@ -55,13 +84,19 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   const LeesEdwardsBox& box = sim.box();
   const double inv_area = 1.0 / box.area();
   const std::size_t n = p.size();
+  if (n != n_particles_)
+    throw std::invalid_argument("GlobalObservablesHook made for " + std::to_string(n_particles_) +
+                                " particles, the simulation has " + std::to_string(n));
   GlobalObservables g;
   g.step = sim.step_count();
   g.time = static_cast<double>(g.step) * box.dt();
   g.strain = box.strain(g.step);
   g.offset = box.offset(g.step);
-  g.stress_normal = scaled(sn_, -inv_area);
-  g.stress_tangential = scaled(st_, -inv_area);
+  g.stress_normal = scaled(total_.sn, -inv_area);
+  g.stress_tangential = scaled(total_.st, -inv_area);
+  // The records in pair order: serial contacts first, then the chunks in order.
+  std::vector<const std::vector<PowerRecord>*> records{&total_.records};
+  for (std::size_t k = 0; k < used_chunks_; ++k) records.push_back(&chunks_[k].records);
 
   // Mean flow U(y): strip means (src/strip_stress.hpp), particles mapped into the primary
   // cell by the Lees–Edwards rule.
@@ -91,13 +126,20 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   g.pressure_kinetic = -0.5 * (g.stress_kinetic.xx + g.stress_kinetic.yy);
   g.pressure = g.pressure_normal + g.pressure_tangential + g.pressure_kinetic;
 
-  g.contacts = contacts_;
-  g.coordination = n > 0 ? 2.0 * static_cast<double>(contacts_) / static_cast<double>(n) : 0.0;
+  g.contacts = total_.contacts;
+  g.coordination =
+      n > 0 ? 2.0 * static_cast<double>(total_.contacts) / static_cast<double>(n) : 0.0;
+  std::vector<std::int32_t> contacts_per_particle(n, 0);
+  for (const auto* list : records)
+    for (const PowerRecord& c : *list) {
+      ++contacts_per_particle[static_cast<std::size_t>(c.i)];
+      ++contacts_per_particle[static_cast<std::size_t>(c.j)];
+    }
   std::int64_t carriers = 0, carrier_contacts = 0;
   for (std::size_t a = 0; a < n; ++a) {
-    if (contacts_per_particle_[a] >= 2) {
+    if (contacts_per_particle[a] >= 2) {
       ++carriers;
-      carrier_contacts += contacts_per_particle_[a];
+      carrier_contacts += contacts_per_particle[a];
     }
   }
   g.rattlers = static_cast<std::int64_t>(n) - carriers;
@@ -106,28 +148,30 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
 
   g.kinetic_energy = ke;
   g.rotational_energy = kr;
-  g.elastic_energy_normal = en_;
-  g.elastic_energy_tangential = et_;
+  g.elastic_energy_normal = total_.en;
+  g.elastic_energy_tangential = total_.et;
   g.granular_temperature = n > 0 ? tg / (2.0 * static_cast<double>(n)) : 0.0;
-  g.injected_power = injected_;
+  g.injected_power = total_.injected;
   // Powers with the full-step velocities (see PowerRecord).
   const double vb = box.boundary_velocity();
   double dn = 0, dt = 0, wt = 0;
-  for (const PowerRecord& c : records_) {
-    const double vrx = p.vx[c.i] - (p.vx[c.j] + c.ky * vb), vry = p.vy[c.i] - p.vy[c.j];
-    const double vn = vrx * c.nx + vry * c.ny;
-    const double rot = p.radius[c.i] * p.omega[c.i] + p.radius[c.j] * p.omega[c.j];
-    // v_t = (v_r - v_n n) - (R_i w_i + R_j w_j) t, t = (-n_y, n_x) (SPEC.md section 1).
-    const double vtx = vrx - vn * c.nx + rot * c.ny;
-    const double vty = vry - vn * c.ny - rot * c.nx;
-    dn += c.normal_damping * vn;
-    dt += -(c.damp_tx * vtx + c.damp_ty * vty);
-    wt += c.ftx * vtx + c.fty * vty;
+  for (const auto* list : records) {
+    for (const PowerRecord& c : *list) {
+      const double vrx = p.vx[c.i] - (p.vx[c.j] + c.ky * vb), vry = p.vy[c.i] - p.vy[c.j];
+      const double vn = vrx * c.nx + vry * c.ny;
+      const double rot = p.radius[c.i] * p.omega[c.i] + p.radius[c.j] * p.omega[c.j];
+      // v_t = (v_r - v_n n) - (R_i w_i + R_j w_j) t, t = (-n_y, n_x) (SPEC.md section 1).
+      const double vtx = vrx - vn * c.nx + rot * c.ny;
+      const double vty = vry - vn * c.ny - rot * c.nx;
+      dn += c.normal_damping * vn;
+      dt += -(c.damp_tx * vtx + c.damp_ty * vty);
+      wt += c.ftx * vtx + c.fty * vty;
+    }
   }
   g.dissipation_normal = dn;
   g.dissipation_tangential = dt;
-  g.dissipation_sliding = -wt - (spring_change_ - discarded_) / dt_step_ - dt;
-  g.tangential_spring_energy_change = spring_change_ - discarded_;
+  g.dissipation_sliding = -wt - (total_.spring_change - total_.discarded) / dt_step_ - dt;
+  g.tangential_spring_energy_change = total_.spring_change - total_.discarded;
   g.torque_mean = n > 0 ? torque / static_cast<double>(n) : 0.0;
   return g;
 }

@@ -60,14 +60,19 @@ class GlobalObservablesHook {
   static constexpr bool enabled = true;
   /// dt: the time step (dissipation is reported as a power).
   GlobalObservablesHook(std::size_t n_particles, double boundary_velocity, double dt);
-  inline void contact(const ContactSample& s);
+  void contact(const ContactSample& s) { accumulate(total_, s); }
+  void separation(const SeparationSample& s) { discard(total_, s); }
   /// Forget the accumulated sample, keeping the storage: a hook reused across sampling
   /// steps allocates nothing after the first.
   void reset();
-  void separation(const SeparationSample& s) {
-    // The discarded history takes its spring energy with it.
-    discarded_ += 0.5 * s.kt * (s.xi_x * s.xi_x + s.xi_y * s.xi_y);
-  }
+
+  // Chunked accumulation (takes_chunks, contact_sample_buffer.hpp): chunk parts are
+  // added to the total in chunk order by end_chunks().
+  void begin_chunks(std::size_t chunks);
+  void contact(std::size_t chunk, const ContactSample& s) { accumulate(chunks_[chunk], s); }
+  void separation(std::size_t chunk, const SeparationSample& s) { discard(chunks_[chunk], s); }
+  void end_chunks();
+
   /// Call after the step: kinetic parts, powers with the full-step velocities, 1/A.
   GlobalObservables finish(const Simulation& sim) const;
 
@@ -82,37 +87,49 @@ class GlobalObservablesHook {
     double ftx, fty;            ///< tangential force on i
     double damp_tx, damp_ty;    ///< tangential dashpot force on i, -c_t v_t (half step)
   };
-  Tensor2 sn_, st_;
-  double injected_ = 0, en_ = 0, et_ = 0, spring_change_ = 0, discarded_ = 0;
-  std::int64_t contacts_ = 0;
+  /// Contact sums of the whole list (total_) or of one chunk of it.
+  struct Sums {
+    Tensor2 sn, st;
+    double injected = 0, en = 0, et = 0, spring_change = 0, discarded = 0;
+    std::int64_t contacts = 0;
+    std::vector<PowerRecord> records;  ///< in pair order
+    void clear_keeping_storage();
+    void add_sums(const Sums& o);      ///< the scalar and tensor sums (not the records)
+  };
+  inline void accumulate(Sums& sums, const ContactSample& s) const;
+  static void discard(Sums& sums, const SeparationSample& s) {
+    // The discarded history takes its spring energy with it.
+    sums.discarded += 0.5 * s.kt * (s.xi_x * s.xi_x + s.xi_y * s.xi_y);
+  }
+
   double boundary_velocity_ = 0, dt_step_ = 1;
-  std::vector<std::int32_t> contacts_per_particle_;
-  std::vector<PowerRecord> records_;
+  std::size_t n_particles_ = 0;
+  Sums total_;                ///< serial contacts, then (end_chunks) the chunk sums
+  std::vector<Sums> chunks_;  ///< records of chunked samples stay here, in chunk order
+  std::size_t used_chunks_ = 0;
 };
 
-inline void GlobalObservablesHook::contact(const ContactSample& s) {
+inline void GlobalObservablesHook::accumulate(Sums& a, const ContactSample& s) const {
   // Stress -(1/A) sum r_a f_b: the sign and 1/A are applied in finish().
-  sn_.xx += s.dx * s.fnx;
-  sn_.xy += s.dx * s.fny;
-  sn_.yx += s.dy * s.fnx;
-  sn_.yy += s.dy * s.fny;
-  st_.xx += s.dx * s.ftx;
-  st_.xy += s.dx * s.fty;
-  st_.yx += s.dy * s.ftx;
-  st_.yy += s.dy * s.fty;
+  a.sn.xx += s.dx * s.fnx;
+  a.sn.xy += s.dx * s.fny;
+  a.sn.yx += s.dy * s.fnx;
+  a.sn.yy += s.dy * s.fny;
+  a.st.xx += s.dx * s.ftx;
+  a.st.xy += s.dx * s.fty;
+  a.st.yx += s.dy * s.ftx;
+  a.st.yy += s.dy * s.fty;
   // Boundary power: j's image moves with vx_j + ky rate Ly; the force on it is -f.
   const int ky = static_cast<int>(s.shift) / 5 - 1;
-  if (ky != 0) injected_ += ky * boundary_velocity_ * (s.fnx + s.ftx);
-  en_ += 0.5 * s.kn * s.overlap * s.overlap;
+  if (ky != 0) a.injected += ky * boundary_velocity_ * (s.fnx + s.ftx);
+  a.en += 0.5 * s.kn * s.overlap * s.overlap;
   const double xi2 = s.xi_x * s.xi_x + s.xi_y * s.xi_y;
-  et_ += 0.5 * s.kt * xi2;
-  spring_change_ += 0.5 * s.kt * (xi2 - (s.xi_old_x * s.xi_old_x + s.xi_old_y * s.xi_old_y));
+  a.et += 0.5 * s.kt * xi2;
+  a.spring_change += 0.5 * s.kt * (xi2 - (s.xi_old_x * s.xi_old_x + s.xi_old_y * s.xi_old_y));
   const double cn = s.damping_mass * s.gamma_n, ct = s.damping_mass * s.gamma_t;
-  records_.push_back(PowerRecord{s.i, s.j, ky, s.dx / s.r, s.dy / s.r, cn * s.vn, s.ftx, s.fty,
-                                 -ct * s.vtx, -ct * s.vty});
-  ++contacts_;
-  ++contacts_per_particle_[s.i];
-  ++contacts_per_particle_[s.j];
+  a.records.push_back(PowerRecord{s.i, s.j, ky, s.dx / s.r, s.dy / s.r, cn * s.vn, s.ftx,
+                                  s.fty, -ct * s.vtx, -ct * s.vty});
+  ++a.contacts;
 }
 
 /// CSV writer for the time series (header line, one row per sample, 17 digits).

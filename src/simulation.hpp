@@ -179,7 +179,10 @@ void Simulation::compute_pair_records(Hook& hook) {
   const ContactKernelFn kernel =
       Hook::enabled ? select_contact_kernel(settings_.kernel, UpdateHistory, true)
                     : (UpdateHistory ? update_kernel_ : setup_kernel_);
+  // A hook that takes chunks gets each chunk's samples right away, on the recording thread.
+  constexpr bool chunked = Hook::enabled && takes_chunks<Hook>::value;
   if (Hook::enabled && samples_.size() < static_cast<std::size_t>(chunks)) samples_.resize(chunks);
+  if constexpr (chunked) hook.begin_chunks(static_cast<std::size_t>(chunks));
 #pragma omp parallel for schedule(static)
   for (std::int64_t b = 0; b < chunks; ++b) {
     const std::size_t begin = static_cast<std::size_t>(b) * kChunk;
@@ -187,9 +190,13 @@ void Simulation::compute_pair_records(Hook& hook) {
     ContactSampleBuffer* record = Hook::enabled ? &samples_[b] : nullptr;
     if (record) record->clear();
     kernel(pv, pairs, begin, end, shifts, settings_.law, settings_.dt, record);
+    if constexpr (chunked) record->replay_chunk(hook, static_cast<std::size_t>(b));
   }
-  if constexpr (Hook::enabled)
+  if constexpr (chunked) {
+    hook.end_chunks();
+  } else if constexpr (Hook::enabled) {
     for (std::int64_t b = 0; b < chunks; ++b) samples_[b].replay(hook);
+  }
 }
 
 template <class Hook>

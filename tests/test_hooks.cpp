@@ -3,6 +3,8 @@
 // hooks never change the trajectory (ARCHITECTURE.md, "Analysis hooks").
 #include <gtest/gtest.h>
 
+#include <omp.h>
+
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -92,6 +94,65 @@ HookedStep sheared_sample(Simulation& sim) {
   out.global = global.finish(sim);
   out.particles = per_particle.finish(sim);
   return out;
+}
+
+/// Forwards to a GlobalObservablesHook through the serial interface only (no
+/// begin_chunks): the Simulation then replays all chunks in order on one thread.
+struct SerialOnly {
+  static constexpr bool enabled = true;
+  GlobalObservablesHook* hook;
+  void contact(const ContactSample& s) { hook->contact(s); }
+  void separation(const SeparationSample& s) { hook->separation(s); }
+};
+static_assert(takes_chunks<GlobalObservablesHook>::value && !takes_chunks<SerialOnly>::value);
+
+std::vector<double> observable_values(const GlobalObservables& g) {
+  return {g.stress_normal.xx,     g.stress_normal.xy,      g.stress_normal.yx,
+          g.stress_normal.yy,     g.stress_tangential.xx,  g.stress_tangential.xy,
+          g.stress_tangential.yx, g.stress_tangential.yy,  g.stress_kinetic.xx,
+          g.stress_kinetic.xy,    g.stress_kinetic.yy,     g.pressure,
+          g.coordination,         g.coordination_no_rattlers, g.kinetic_energy,
+          g.rotational_energy,    g.elastic_energy_normal, g.elastic_energy_tangential,
+          g.granular_temperature, g.injected_power,        g.dissipation_normal,
+          g.dissipation_tangential, g.dissipation_sliding, g.torque_mean};
+}
+
+TEST(GlobalObservablesHook, ChunkedReplayAgreesWithSerialAndIsThreadCountIndependent) {
+  // ~9000 pairs: 18 chunks of 512, replayed on two threads into per-chunk parts.
+  static const test::Scene big = test::relaxed_scene(64, 64, 1.15, 1e-3, 1e-3, 5, 1500);
+  const LeesEdwardsBox box(big.lx, big.ly, 2e-3, 0.05);
+  Simulation sim(big.particles, box, shear_settings());
+  sim.run(200);
+  ASSERT_GT(sim.verlet_list().size(), 8u * 512u);
+  const std::size_t n = sim.particles().size();
+  const double vb = sim.box().boundary_velocity(), dt = sim.settings().dt;
+  const int saved = omp_get_max_threads();
+  std::vector<GlobalObservables> chunked;
+  for (int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    Simulation copy = sim;
+    GlobalObservablesHook hook(n, vb, dt);
+    copy.step(hook);
+    chunked.push_back(hook.finish(copy));
+  }
+  omp_set_num_threads(2);
+  Simulation copy = sim;
+  GlobalObservablesHook inner(n, vb, dt);
+  SerialOnly serial{&inner};
+  copy.step(serial);
+  const GlobalObservables reference = inner.finish(copy);
+  omp_set_num_threads(saved);
+
+  const std::vector<double> one = observable_values(chunked[0]), two = observable_values(chunked[1]);
+  const std::vector<double> ref = observable_values(reference);
+  EXPECT_EQ(std::memcmp(one.data(), two.data(), one.size() * sizeof(double)), 0)
+      << "chunk parts must be merged in chunk order, whatever the thread count";
+  EXPECT_EQ(chunked[0].contacts, reference.contacts);
+  EXPECT_EQ(chunked[0].rattlers, reference.rattlers);
+  EXPECT_GT(reference.contacts, 4000);
+  // Sums of the same terms in another association: equal to round-off.
+  for (std::size_t k = 0; k < ref.size(); ++k)
+    EXPECT_NEAR(one[k], ref[k], 1e-12 * std::fabs(ref[k]) + 1e-300) << "value " << k;
 }
 
 TEST(ParticleStress, TorquesEqualTheEngineTorquesToRoundOff) {
