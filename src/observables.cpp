@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "chunked_sum.hpp"
 #include "input_error.hpp"
 #include "strip_stress.hpp"
 
@@ -104,21 +105,39 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   StripProfile flow;
   measure_strip_flow(p, box, grid, flow);
   const double c = inertia_factor(sim.settings().inertia);
-  Tensor2 kin;
-  double ke = 0, kr = 0, tg = 0, torque = 0;
-  for (std::size_t a = 0; a < n; ++a) {
-    const double m = p.mass[a];
-    ke += 0.5 * m * (p.vx[a] * p.vx[a] + p.vy[a] * p.vy[a]);
-    kr += 0.5 * c * m * p.radius[a] * p.radius[a] * p.omega[a] * p.omega[a];
-    const PrimaryCellImage img = primary_cell_image(p.y[a], p.vx[a], box.ly(), box.boundary_velocity());
-    const int strip = grid.strip_of(img.y);
-    const double ux = img.vx - flow.mean_vx[strip], uy = p.vy[a] - flow.mean_vy[strip];
-    kin.xx += m * ux * ux;
-    kin.xy += m * ux * uy;
-    kin.yy += m * uy * uy;
-    tg += m * (ux * ux + uy * uy);
-    torque += p.torque[a];
-  }
+  struct ParticleSums {
+    Tensor2 kin;
+    double ke = 0, kr = 0, tg = 0, torque = 0;
+    void add(const ParticleSums& o) {
+      kin.xx += o.kin.xx;
+      kin.xy += o.kin.xy;
+      kin.yy += o.kin.yy;
+      ke += o.ke;
+      kr += o.kr;
+      tg += o.tg;
+      torque += o.torque;
+    }
+  };
+  const double ly = box.ly(), vb = box.boundary_velocity();
+  const ParticleSums ps = chunked_sum<ParticleSums>(
+      n, [] { return ParticleSums{}; },
+      [&](ParticleSums& s, std::size_t begin, std::size_t end) {
+        for (std::size_t a = begin; a < end; ++a) {
+          const double m = p.mass[a];
+          s.ke += 0.5 * m * (p.vx[a] * p.vx[a] + p.vy[a] * p.vy[a]);
+          s.kr += 0.5 * c * m * p.radius[a] * p.radius[a] * p.omega[a] * p.omega[a];
+          const PrimaryCellImage img = primary_cell_image(p.y[a], p.vx[a], ly, vb);
+          const std::size_t strip = static_cast<std::size_t>(grid.strip_of(img.y));
+          const double ux = img.vx - flow.mean_vx[strip], uy = p.vy[a] - flow.mean_vy[strip];
+          s.kin.xx += m * ux * ux;
+          s.kin.xy += m * ux * uy;
+          s.kin.yy += m * uy * uy;
+          s.tg += m * (ux * ux + uy * uy);
+          s.torque += p.torque[a];
+        }
+      });
+  Tensor2 kin = ps.kin;
+  const double ke = ps.ke, kr = ps.kr, tg = ps.tg, torque = ps.torque;
   kin.yx = kin.xy;
   g.stress_kinetic = scaled(kin, -inv_area);
   g.pressure_normal = -0.5 * (g.stress_normal.xx + g.stress_normal.yy);
@@ -129,12 +148,19 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   g.contacts = total_.contacts;
   g.coordination =
       n > 0 ? 2.0 * static_cast<double>(total_.contacts) / static_cast<double>(n) : 0.0;
+  // Contacts per particle, counted over the record lists in parallel (each list read by
+  // the thread that filled it); integer sums, so the order does not matter.
   std::vector<std::int32_t> contacts_per_particle(n, 0);
-  for (const auto* list : records)
-    for (const PowerRecord& c : *list) {
-      ++contacts_per_particle[static_cast<std::size_t>(c.i)];
-      ++contacts_per_particle[static_cast<std::size_t>(c.j)];
+  const std::int64_t lists = static_cast<std::int64_t>(records.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < lists; ++k) {
+    for (const PowerRecord& r : *records[static_cast<std::size_t>(k)]) {
+#pragma omp atomic update
+      ++contacts_per_particle[static_cast<std::size_t>(r.i)];
+#pragma omp atomic update
+      ++contacts_per_particle[static_cast<std::size_t>(r.j)];
     }
+  }
   std::int64_t carriers = 0, carrier_contacts = 0;
   for (std::size_t a = 0; a < n; ++a) {
     if (contacts_per_particle[a] >= 2) {
@@ -153,21 +179,34 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   g.granular_temperature = n > 0 ? tg / (2.0 * static_cast<double>(n)) : 0.0;
   g.injected_power = total_.injected;
   // Powers with the full-step velocities (see PowerRecord).
-  const double vb = box.boundary_velocity();
-  double dn = 0, dt = 0, wt = 0;
-  for (const auto* list : records) {
-    for (const PowerRecord& c : *list) {
+  // Per record list (the serial list, then one per chunk), in parallel, added in order.
+  struct PowerSums {
+    double dn = 0, dt = 0, wt = 0;
+    void add(const PowerSums& o) {
+      dn += o.dn;
+      dt += o.dt;
+      wt += o.wt;
+    }
+  };
+  std::vector<PowerSums> power(records.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < lists; ++k) {
+    PowerSums& s = power[static_cast<std::size_t>(k)];
+    for (const PowerRecord& c : *records[static_cast<std::size_t>(k)]) {
       const double vrx = p.vx[c.i] - (p.vx[c.j] + c.ky * vb), vry = p.vy[c.i] - p.vy[c.j];
       const double vn = vrx * c.nx + vry * c.ny;
       const double rot = p.radius[c.i] * p.omega[c.i] + p.radius[c.j] * p.omega[c.j];
       // v_t = (v_r - v_n n) - (R_i w_i + R_j w_j) t, t = (-n_y, n_x) (SPEC.md section 1).
       const double vtx = vrx - vn * c.nx + rot * c.ny;
       const double vty = vry - vn * c.ny - rot * c.nx;
-      dn += c.normal_damping * vn;
-      dt += -(c.damp_tx * vtx + c.damp_ty * vty);
-      wt += c.ftx * vtx + c.fty * vty;
+      s.dn += c.normal_damping * vn;
+      s.dt += -(c.damp_tx * vtx + c.damp_ty * vty);
+      s.wt += c.ftx * vtx + c.fty * vty;
     }
   }
+  PowerSums total_power;
+  for (const PowerSums& s : power) total_power.add(s);
+  const double dn = total_power.dn, dt = total_power.dt, wt = total_power.wt;
   g.dissipation_normal = dn;
   g.dissipation_tangential = dt;
   g.dissipation_sliding = -wt - (total_.spring_change - total_.discarded) / dt_step_ - dt;

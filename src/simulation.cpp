@@ -3,6 +3,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include "chunked_sum.hpp"
+
 namespace dstmd {
 
 Simulation::Simulation(Particles particles, LeesEdwardsBox box, EngineSettings settings,
@@ -39,9 +41,10 @@ void Simulation::maybe_rebuild(std::int64_t geometry_step) {
 }
 
 namespace {
-constexpr std::int64_t kParticleChunk = 512;
+// Particle chunks (chunked_sum.hpp holds the length, shared with the analyses).
+constexpr std::int64_t kChunkParticles = static_cast<std::int64_t>(kParticleChunk);
 std::size_t chunk_end(std::int64_t b, std::int64_t n) {
-  return static_cast<std::size_t>(b + kParticleChunk < n ? b + kParticleChunk : n);
+  return static_cast<std::size_t>(b + kChunkParticles < n ? b + kChunkParticles : n);
 }
 }  // namespace
 
@@ -52,13 +55,13 @@ void Simulation::kick_drift(bool close_previous_step) {
   const bool reference = build.built && build.x.size() == p.size();
   // The displacement is measured for the geometry of the coming force evaluation.
   const double gamma = reference ? search_.strain_since_build(box_, step_) : 0.0;
-  const std::int64_t chunks = (n + kParticleChunk - 1) / kParticleChunk;
+  const std::int64_t chunks = (n + kChunkParticles - 1) / kChunkParticles;
   std::vector<DisplacementMaxima>& per_chunk = chunk_maxima_;
   kinematic_rows_.resize(kKinematicRow * padded_size(p.size()));
   per_chunk.assign(static_cast<std::size_t>(chunks), DisplacementMaxima{});
 #pragma omp parallel for schedule(static)
   for (std::int64_t k = 0; k < chunks; ++k) {
-    const std::int64_t b = k * kParticleChunk;
+    const std::int64_t b = k * kChunkParticles;
     // Fused: the previous step's reduction and closing half kick of the same particles
     // (the same operations in the same order as reduce(true) followed by this loop).
     if (close_previous_step) reduce_chunk(k, true);
@@ -102,10 +105,10 @@ void Simulation::refresh_kinematic_rows() {
   Particles& p = particles_;
   const std::int64_t n = static_cast<std::int64_t>(p.size());
   kinematic_rows_.resize(kKinematicRow * padded_size(p.size()));
-  const std::int64_t chunks = (n + kParticleChunk - 1) / kParticleChunk;
+  const std::int64_t chunks = (n + kChunkParticles - 1) / kChunkParticles;
 #pragma omp parallel for schedule(static)
   for (std::int64_t k = 0; k < chunks; ++k) {
-    const std::int64_t b = k * kParticleChunk;
+    const std::int64_t b = k * kChunkParticles;
     pack_kinematic_rows(static_cast<std::size_t>(b), chunk_end(b, n), p.x.data(), p.y.data(),
                         p.vx.data(), p.vy.data(), kinematic_rows_.data());
   }
@@ -117,7 +120,7 @@ void Simulation::reduce_chunk(std::int64_t k, bool kick_after) {
                          list_.incident_start.data(), list_.incident.data()};
   const std::int64_t n = static_cast<std::int64_t>(p.size());
   const double drag = settings_.viscous_damping;
-  const std::size_t b = static_cast<std::size_t>(k * kParticleChunk), e = chunk_end(k * kParticleChunk, n);
+  const std::size_t b = static_cast<std::size_t>(k * kChunkParticles), e = chunk_end(k * kChunkParticles, n);
   reduce_pair_forces(r, p.radius.data(), p.fx.data(), p.fy.data(), p.torque.data(), b, e);
   if (drag != 0.0) {
     // LAMMPS fix viscous (post_force): f -= gamma v with the half-step velocity.
@@ -133,7 +136,7 @@ void Simulation::reduce_chunk(std::int64_t k, bool kick_after) {
 
 void Simulation::reduce(bool kick_after) {
   const std::int64_t n = static_cast<std::int64_t>(particles_.size());
-  const std::int64_t chunks = (n + kParticleChunk - 1) / kParticleChunk;
+  const std::int64_t chunks = (n + kChunkParticles - 1) / kChunkParticles;
 #pragma omp parallel for schedule(static)
   for (std::int64_t k = 0; k < chunks; ++k) reduce_chunk(k, kick_after);
 }

@@ -4,6 +4,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "chunked_sum.hpp"
 #include "input_error.hpp"
 
 namespace dstmd {
@@ -69,46 +70,91 @@ void measure_strip_flow(const Particles& p, const LeesEdwardsBox& box, const Str
   const int n = grid.count();
   const double ly = box.ly(), vb = box.boundary_velocity();
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  out.particles.assign(n, 0);
-  out.mass.assign(n, 0.0);
-  out.mean_vx.assign(n, 0.0);
-  out.mean_vy.assign(n, 0.0);
-  std::vector<double> mean_y(n, 0.0);
-  for (std::size_t a = 0; a < p.size(); ++a) {
-    const PrimaryCellImage img = primary_cell_image(p.y[a], p.vx[a], ly, vb);
-    const int k = grid.strip_of(img.y);
-    const double m = p.mass[a];
-    ++out.particles[k];
-    out.mass[k] += m;
-    out.mean_vx[k] += m * img.vx;
-    out.mean_vy[k] += m * p.vy[a];
-    mean_y[k] += m * img.y;
-  }
+  // First pass: strip masses and mass-weighted means (chunked_sum: parallel, and the same
+  // result for any thread count).
+  struct Means {
+    std::vector<std::int64_t> particles;
+    std::vector<double> mass, mvx, mvy, my;
+    void add(const Means& o) {
+      for (std::size_t k = 0; k < particles.size(); ++k) {
+        particles[k] += o.particles[k];
+        mass[k] += o.mass[k];
+        mvx[k] += o.mvx[k];
+        mvy[k] += o.mvy[k];
+        my[k] += o.my[k];
+      }
+    }
+  };
+  const std::size_t strips = static_cast<std::size_t>(n);
+  const Means sums = chunked_sum<Means>(
+      p.size(),
+      [&] {
+        return Means{std::vector<std::int64_t>(strips, 0), std::vector<double>(strips, 0.0),
+                     std::vector<double>(strips, 0.0), std::vector<double>(strips, 0.0),
+                     std::vector<double>(strips, 0.0)};
+      },
+      [&](Means& part, std::size_t begin, std::size_t end) {
+        for (std::size_t a = begin; a < end; ++a) {
+          const PrimaryCellImage img = primary_cell_image(p.y[a], p.vx[a], ly, vb);
+          const std::size_t k = static_cast<std::size_t>(grid.strip_of(img.y));
+          const double m = p.mass[a];
+          ++part.particles[k];
+          part.mass[k] += m;
+          part.mvx[k] += m * img.vx;
+          part.mvy[k] += m * p.vy[a];
+          part.my[k] += m * img.y;
+        }
+      });
+  out.particles = sums.particles;
+  out.mass = sums.mass;
+  out.mean_vx.assign(n, nan);
+  out.mean_vy.assign(n, nan);
+  std::vector<double> mean_y(n, nan);
   for (int k = 0; k < n; ++k) {
     if (out.mass[k] > 0.0) {
-      out.mean_vx[k] /= out.mass[k];
-      out.mean_vy[k] /= out.mass[k];
-      mean_y[k] /= out.mass[k];
-    } else {
-      out.mean_vx[k] = out.mean_vy[k] = mean_y[k] = nan;
+      out.mean_vx[k] = sums.mvx[k] / out.mass[k];
+      out.mean_vy[k] = sums.mvy[k] / out.mass[k];
+      mean_y[k] = sums.my[k] / out.mass[k];
     }
   }
   // Second pass about the strip means: kinetic stress and the least-squares slope
   // sum m (y - ybar)(vx - U) / sum m (y - ybar)^2 (SPEC.md section 5, estimator a).
-  std::vector<Tensor2> kinetic(n);
-  std::vector<double> cov(n, 0.0), var(n, 0.0);
-  for (std::size_t a = 0; a < p.size(); ++a) {
-    const PrimaryCellImage img = primary_cell_image(p.y[a], p.vx[a], ly, vb);
-    const int k = grid.strip_of(img.y);
-    const double m = p.mass[a];
-    const double ux = img.vx - out.mean_vx[k], uy = p.vy[a] - out.mean_vy[k];
-    const double dy = img.y - mean_y[k];
-    kinetic[k].xx += m * ux * ux;
-    kinetic[k].xy += m * ux * uy;
-    kinetic[k].yy += m * uy * uy;
-    cov[k] += m * dy * ux;
-    var[k] += m * dy * dy;
-  }
+  struct Moments {
+    std::vector<Tensor2> kinetic;
+    std::vector<double> cov, var;
+    void add(const Moments& o) {
+      for (std::size_t k = 0; k < kinetic.size(); ++k) {
+        kinetic[k].xx += o.kinetic[k].xx;
+        kinetic[k].xy += o.kinetic[k].xy;
+        kinetic[k].yy += o.kinetic[k].yy;
+        cov[k] += o.cov[k];
+        var[k] += o.var[k];
+      }
+    }
+  };
+  const Moments moments = chunked_sum<Moments>(
+      p.size(),
+      [&] {
+        return Moments{std::vector<Tensor2>(strips), std::vector<double>(strips, 0.0),
+                       std::vector<double>(strips, 0.0)};
+      },
+      [&](Moments& part, std::size_t begin, std::size_t end) {
+        for (std::size_t a = begin; a < end; ++a) {
+          const PrimaryCellImage img = primary_cell_image(p.y[a], p.vx[a], ly, vb);
+          const std::size_t k = static_cast<std::size_t>(grid.strip_of(img.y));
+          const double m = p.mass[a];
+          const double ux = img.vx - out.mean_vx[k], uy = p.vy[a] - out.mean_vy[k];
+          const double dy = img.y - mean_y[k];
+          part.kinetic[k].xx += m * ux * ux;
+          part.kinetic[k].xy += m * ux * uy;
+          part.kinetic[k].yy += m * uy * uy;
+          part.cov[k] += m * dy * ux;
+          part.var[k] += m * dy * dy;
+        }
+      });
+  const std::vector<Tensor2>& kinetic = moments.kinetic;
+  const std::vector<double>& cov = moments.cov;
+  const std::vector<double>& var = moments.var;
   const double inv_area = 1.0 / grid.area();
   out.stress_kinetic.assign(n, Tensor2{});
   out.shear_rate_least_squares.assign(n, nan);
