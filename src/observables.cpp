@@ -1,5 +1,7 @@
 #include "observables.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -149,23 +151,33 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   g.coordination =
       n > 0 ? 2.0 * static_cast<double>(total_.contacts) / static_cast<double>(n) : 0.0;
   // Contacts per particle, counted over the record lists in parallel (each list read by
-  // the thread that filled it); integer sums, so the order does not matter.
-  std::vector<std::int32_t> contacts_per_particle(n, 0);
+  // the thread that filled it) into per-thread counters, then added per particle:
+  // integer sums, the same for any thread count and order.
   const std::int64_t lists = static_cast<std::int64_t>(records.size());
-#pragma omp parallel for schedule(static)
-  for (std::int64_t k = 0; k < lists; ++k) {
-    for (const PowerRecord& r : *records[static_cast<std::size_t>(k)]) {
-#pragma omp atomic update
-      ++contacts_per_particle[static_cast<std::size_t>(r.i)];
-#pragma omp atomic update
-      ++contacts_per_particle[static_cast<std::size_t>(r.j)];
-    }
-  }
+  const int threads = omp_get_max_threads();
+  std::vector<std::vector<std::int32_t>> counts(static_cast<std::size_t>(threads));
   std::int64_t carriers = 0, carrier_contacts = 0;
-  for (std::size_t a = 0; a < n; ++a) {
-    if (contacts_per_particle[a] >= 2) {
-      ++carriers;
-      carrier_contacts += contacts_per_particle[a];
+  const std::int64_t ni = static_cast<std::int64_t>(n);
+#pragma omp parallel
+  {
+    std::vector<std::int32_t>& mine = counts[static_cast<std::size_t>(omp_get_thread_num())];
+    mine.assign(n, 0);
+#pragma omp for schedule(static)
+    for (std::int64_t k = 0; k < lists; ++k) {
+      for (const PowerRecord& r : *records[static_cast<std::size_t>(k)]) {
+        ++mine[static_cast<std::size_t>(r.i)];
+        ++mine[static_cast<std::size_t>(r.j)];
+      }
+    }
+#pragma omp for schedule(static) reduction(+ : carriers, carrier_contacts)
+    for (std::int64_t a = 0; a < ni; ++a) {
+      std::int64_t z = 0;
+      for (const auto& c : counts)
+        if (!c.empty()) z += c[static_cast<std::size_t>(a)];
+      if (z >= 2) {
+        ++carriers;
+        carrier_contacts += z;
+      }
     }
   }
   g.rattlers = static_cast<std::int64_t>(n) - carriers;
