@@ -31,11 +31,14 @@ set(DSTMD_KERNEL_SOURCES
   kernels/contact_kernel_reference.cpp
   kernels/contact_kernel_sse2.cpp
   kernels/contact_kernel_avx2.cpp
-  kernels/contact_kernel_avx512.cpp)
-set_source_files_properties(kernels/contact_kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS
-  "-mavx2;-mfma")
-set_source_files_properties(kernels/contact_kernel_avx512.cpp PROPERTIES COMPILE_OPTIONS
-  "-mavx512f;-mavx512dq;-mavx512vl;-mavx512bw;-mavx2;-mfma")
+  kernels/contact_kernel_avx512.cpp
+  kernels/particle_pass_baseline.cpp
+  kernels/particle_pass_avx2.cpp
+  kernels/particle_pass_avx512.cpp)
+set_source_files_properties(kernels/contact_kernel_avx2.cpp kernels/particle_pass_avx2.cpp
+  PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+set_source_files_properties(kernels/contact_kernel_avx512.cpp kernels/particle_pass_avx512.cpp
+  PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-mavx512bw;-mavx2;-mfma")
 add_library(dstmd_lib STATIC ${DSTMD_LIB_SOURCES} ${DSTMD_KERNEL_SOURCES})
 set_target_properties(dstmd_lib PROPERTIES OUTPUT_NAME dstmd POSITION_INDEPENDENT_CODE ON)
 target_include_directories(dstmd_lib PUBLIC

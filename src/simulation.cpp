@@ -17,6 +17,7 @@ Simulation::Simulation(Particles particles, LeesEdwardsBox box, EngineSettings s
   if (!(settings_.dt > 0.0)) throw std::invalid_argument("time step must be positive");
   particles_.update_integration_factors(settings_.dt, settings_.inertia);
   update_kernel_ = select_contact_kernel(settings_.kernel, true, false);
+  particle_pass_ = select_particle_pass(settings_.kernel);
   setup_kernel_ = select_contact_kernel(settings_.kernel, false, false);
 }
 
@@ -48,32 +49,52 @@ std::size_t chunk_end(std::int64_t b, std::int64_t n) {
 }
 }  // namespace
 
+ParticlePassArgs Simulation::particle_pass_args() {
+  Particles& p = particles_;
+  ParticlePassArgs a;
+  a.records = PairRecordView{list_.force_x.data(), list_.force_y.data(), list_.torque_unit.data(),
+                             list_.incident_start.data(), list_.incident.data()};
+  a.radius = p.radius.data();
+  a.drag = settings_.viscous_damping;
+  a.dt = settings_.dt;
+  a.half_dt_over_mass = p.half_dt_over_mass.data();
+  a.half_dt_over_inertia = p.half_dt_over_inertia.data();
+  a.fx = p.fx.data();
+  a.fy = p.fy.data();
+  a.torque = p.torque.data();
+  a.vx = p.vx.data();
+  a.vy = p.vy.data();
+  a.omega = p.omega.data();
+  a.x = p.x.data();
+  a.y = p.y.data();
+  a.rows = kinematic_rows_.data();
+  return a;
+}
+
 void Simulation::kick_drift(bool close_previous_step) {
   Particles& p = particles_;
   const std::int64_t n = static_cast<std::int64_t>(p.size());
   const NeighbourSearch::BuildState& build = search_.build_state();
   const bool reference = build.built && build.x.size() == p.size();
-  // The displacement is measured for the geometry of the coming force evaluation.
-  const double gamma = reference ? search_.strain_since_build(box_, step_) : 0.0;
   const std::int64_t chunks = (n + kChunkParticles - 1) / kChunkParticles;
   std::vector<DisplacementMaxima>& per_chunk = chunk_maxima_;
   kinematic_rows_.resize(kKinematicRow * padded_size(p.size()));
   per_chunk.assign(static_cast<std::size_t>(chunks), DisplacementMaxima{});
+  ParticlePassArgs args = particle_pass_args();
+  // Fused: the previous step's reduction and closing half kick of the same particles (the
+  // same operations in the same order as reduce(true) followed by this pass).
+  args.reduce = close_previous_step;
+  args.kick_after_reduce = true;
+  args.open = true;
+  args.x0 = reference ? build.x.data() : nullptr;
+  args.y0 = reference ? build.y.data() : nullptr;
+  // The displacement is measured for the geometry of the coming force evaluation.
+  args.gamma = reference ? search_.strain_since_build(box_, step_) : 0.0;
 #pragma omp parallel for schedule(static)
   for (std::int64_t k = 0; k < chunks; ++k) {
     const std::int64_t b = k * kChunkParticles;
-    // Fused: the previous step's reduction and closing half kick of the same particles
-    // (the same operations in the same order as reduce(true) followed by this loop).
-    if (close_previous_step) reduce_chunk(k, true);
-    dstmd::kick_drift(static_cast<std::size_t>(b), chunk_end(b, n), settings_.dt,
-                      p.half_dt_over_mass.data(), p.half_dt_over_inertia.data(), p.fx.data(),
-                      p.fy.data(), p.torque.data(), p.vx.data(), p.vy.data(), p.omega.data(),
-                      p.x.data(), p.y.data(), reference ? build.x.data() : nullptr,
-                      reference ? build.y.data() : nullptr, gamma,
-                      per_chunk[static_cast<std::size_t>(k)]);
-    // The kernel's copy of the new state, while the chunk is in cache.
-    pack_kinematic_rows(static_cast<std::size_t>(b), chunk_end(b, n), p.x.data(), p.y.data(),
-                        p.vx.data(), p.vy.data(), kinematic_rows_.data());
+    particle_pass_(args, static_cast<std::size_t>(b), chunk_end(b, n),
+                   per_chunk[static_cast<std::size_t>(k)]);
   }
   rows_current_ = true;
   displacement_ = DisplacementMaxima{};
@@ -114,31 +135,19 @@ void Simulation::refresh_kinematic_rows() {
   }
 }
 
-void Simulation::reduce_chunk(std::int64_t k, bool kick_after) {
-  Particles& p = particles_;
-  const PairRecordView r{list_.force_x.data(), list_.force_y.data(), list_.torque_unit.data(),
-                         list_.incident_start.data(), list_.incident.data()};
-  const std::int64_t n = static_cast<std::int64_t>(p.size());
-  const double drag = settings_.viscous_damping;
-  const std::size_t b = static_cast<std::size_t>(k * kChunkParticles), e = chunk_end(k * kChunkParticles, n);
-  reduce_pair_forces(r, p.radius.data(), p.fx.data(), p.fy.data(), p.torque.data(), b, e);
-  if (drag != 0.0) {
-    // LAMMPS fix viscous (post_force): f -= gamma v with the half-step velocity.
-    for (std::size_t a = b; a < e; ++a) {
-      p.fx[a] -= drag * p.vx[a];
-      p.fy[a] -= drag * p.vy[a];
-    }
-  }
-  if (kick_after)
-    half_kick(b, e, p.half_dt_over_mass.data(), p.half_dt_over_inertia.data(), p.fx.data(),
-              p.fy.data(), p.torque.data(), p.vx.data(), p.vy.data(), p.omega.data());
-}
-
 void Simulation::reduce(bool kick_after) {
   const std::int64_t n = static_cast<std::int64_t>(particles_.size());
   const std::int64_t chunks = (n + kChunkParticles - 1) / kChunkParticles;
+  ParticlePassArgs args = particle_pass_args();
+  args.reduce = true;
+  args.kick_after_reduce = kick_after;
+  args.open = false;
 #pragma omp parallel for schedule(static)
-  for (std::int64_t k = 0; k < chunks; ++k) reduce_chunk(k, kick_after);
+  for (std::int64_t k = 0; k < chunks; ++k) {
+    DisplacementMaxima unused;
+    const std::int64_t b = k * kChunkParticles;
+    particle_pass_(args, static_cast<std::size_t>(b), chunk_end(b, n), unused);
+  }
 }
 
 void Simulation::rescale_box(double factor_x, double factor_y) {

@@ -19,6 +19,7 @@
 #include "lees_edwards_box.hpp"
 #include "neighbour_search.hpp"
 #include "pair_force_reduction.hpp"
+#include "particle_pass.hpp"
 #include "particles.hpp"
 #include "velocity_verlet.hpp"
 #include "verlet_list.hpp"
@@ -124,7 +125,7 @@ class Simulation {
   /// previous step's closing half kick in the same pass.
   void kick_drift(bool close_previous_step);
   void reduce(bool kick_after);
-  void reduce_chunk(std::int64_t chunk, bool kick_after);
+  ParticlePassArgs particle_pass_args();
   void refresh_kinematic_rows();
 
   Particles particles_;
@@ -133,6 +134,7 @@ class Simulation {
   NeighbourSearch search_;
   VerletList list_;
   ContactKernelFn update_kernel_ = nullptr, setup_kernel_ = nullptr;
+  ParticlePassFn particle_pass_ = nullptr;  ///< per-particle passes for the kernel's ISA
   DisplacementMaxima displacement_;  ///< measured by kick_drift() for the rebuild decision
   std::vector<DisplacementMaxima> chunk_maxima_;  ///< per-chunk scratch of kick_drift()
   bool displacement_valid_ = false;
