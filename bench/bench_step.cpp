@@ -1,5 +1,7 @@
-// One full time step, paper parameters, phi = 0.81, rate 1e-5, dt 0.05, hooks off.
-// Counter ns_per_particle_step is wall time per particle per step.
+// Full time steps, paper parameters, phi = 0.81, rate 1e-5, dt 0.05, hooks off.
+// Counter ns_per_particle_step is wall time per particle per step. One iteration is
+// Simulation::run(kStepsPerIteration), the way the driver runs plain steps (each step's
+// last pass fused with the next step's first); BM_SingleStep times step() alone.
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
@@ -7,15 +9,25 @@
 
 namespace {
 
-void BM_Step(benchmark::State& state) {
+constexpr std::int64_t kStepsPerIteration = 10;
+
+template <bool Fused>
+void step_benchmark(benchmark::State& state) {
   const auto n = static_cast<std::size_t>(state.range(0));
   const int threads = static_cast<int>(state.range(1));
   omp_set_num_threads(threads);
   dstmd::Simulation sim = dstmd::bench::sheared(n, 1e-5);
   sim.run(100);  // warm up: setup, first rebuild, caches
   const std::int64_t builds0 = sim.neighbour_search().builds();
-  for (auto _ : state) sim.step();
-  const double steps = static_cast<double>(state.iterations());
+  for (auto _ : state) {
+    if constexpr (Fused) {
+      sim.run(kStepsPerIteration);
+    } else {
+      sim.step();
+    }
+  }
+  const double steps =
+      static_cast<double>(state.iterations()) * static_cast<double>(Fused ? kStepsPerIteration : 1);
   state.counters["N"] = static_cast<double>(n);
   state.counters["threads"] = threads;
   state.counters["ns_per_particle_step"] =
@@ -27,6 +39,9 @@ void BM_Step(benchmark::State& state) {
       static_cast<double>(sim.verlet_list().size()) / static_cast<double>(n);
 }
 
+void BM_Step(benchmark::State& state) { step_benchmark<true>(state); }
+void BM_SingleStep(benchmark::State& state) { step_benchmark<false>(state); }
+
 BENCHMARK(BM_Step)
     ->ArgNames({"N", "threads"})
     ->Args({1024, 1})
@@ -37,6 +52,12 @@ BENCHMARK(BM_Step)
     ->Args({262144, 2})
     ->Args({1048576, 1})
     ->Args({1048576, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
+BENCHMARK(BM_SingleStep)
+    ->ArgNames({"N", "threads"})
+    ->Args({16384, 1})
+    ->Args({16384, 2})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0);
 
