@@ -264,6 +264,14 @@ TEST(CorrelationCoefficient, KnownSeries) {
   EXPECT_THROW(correlation_coefficient(a, {1.0, 2.0}), std::invalid_argument);
 }
 
+TEST(GlobalObservablesHook, FinishRejectsAnotherParticleCount) {
+  Simulation sim(dense_scene().particles, shear_box(), shear_settings());
+  GlobalObservablesHook wrong(sim.particles().size() + 1, sim.box().boundary_velocity(),
+                              sim.settings().dt);
+  sim.step(wrong);
+  EXPECT_THROW(wrong.finish(sim), std::invalid_argument);
+}
+
 TEST(ParticleStress, FinishRejectsAnotherParticleCount) {
   Simulation sim(dense_scene().particles, shear_box(), shear_settings());
   ParticleStressHook wrong(sim.particles().size() + 1);
