@@ -46,26 +46,37 @@ NeighbourSearch::WrapResult wrap_into_primary_cell(Particles& p, const LeesEdwar
 NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdwardsBox& box,
                                       std::int64_t geometry_step, VerletList& list) {
   const std::size_t n = p.size();
-  // 1. Save the non-zero histories of the old list by particle id (indices may change).
-  std::size_t nonzero = 0;
-  for (std::size_t c = 0; c < list.size(); ++c)
-    nonzero += (list.history_x[c] != 0.0 || list.history_y[c] != 0.0);
-  history_map_.clear_and_reserve(nonzero);
-  for (std::size_t c = 0; c < list.size(); ++c)
-    if (list.history_x[c] != 0.0 || list.history_y[c] != 0.0)
-      history_map_.insert(p.id[list.i[c]], p.id[list.j[c]],
-                          {list.history_x[c], list.history_y[c]});
-
-  // 2. Wrap with the offset of this geometry, 3. bin (and re-sort if due).
-  const double offset = box.offset(geometry_step);
-  const WrapResult wrapped = wrap_into_primary_cell(p, box, offset);
   state_.max_radius = 0.0;
   for (std::size_t a = 0; a < n; ++a) state_.max_radius = std::max(state_.max_radius, p.radius[a]);
   const double max_cutoff = 2.0 * state_.max_radius + settings_.skin;
   const bool use_grid = CellGrid::fits(box, max_cutoff);
+  const bool resort = use_grid && settings_.sort_every > 0 && state_.builds % settings_.sort_every == 0;
+
+  // 1. Keep the histories of the old list. Particles keep their indices unless re-sorted:
+  // then the old list itself is the record (merged per particle below, no hashing);
+  // otherwise the non-zero histories go into the map keyed by particle ids.
+  const bool merge = !resort && merge_source(list, n);
+  if (merge) {
+    std::swap(old_j_, list.j);
+    std::swap(old_history_x_, list.history_x);
+    std::swap(old_history_y_, list.history_y);
+  } else {
+    std::size_t nonzero = 0;
+    for (std::size_t c = 0; c < list.size(); ++c)
+      nonzero += (list.history_x[c] != 0.0 || list.history_y[c] != 0.0);
+    history_map_.clear_and_reserve(nonzero);
+    for (std::size_t c = 0; c < list.size(); ++c)
+      if (list.history_x[c] != 0.0 || list.history_y[c] != 0.0)
+        history_map_.insert(p.id[list.i[c]], p.id[list.j[c]],
+                            {list.history_x[c], list.history_y[c]});
+  }
+
+  // 2. Wrap with the offset of this geometry, 3. bin (and re-sort if due).
+  const double offset = box.offset(geometry_step);
+  const WrapResult wrapped = wrap_into_primary_cell(p, box, offset);
   if (use_grid) {
     grid_.bin(p.x.data(), p.y.data(), n, box, max_cutoff);
-    if (settings_.sort_every > 0 && state_.builds % settings_.sort_every == 0) {
+    if (resort) {
       p.permute(grid_.cell_order());
       grid_.bin(p.x.data(), p.y.data(), n, box, max_cutoff);
     }
@@ -111,9 +122,28 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
     list.i[c] = cp.i;
     list.j[c] = cp.j;
     list.shift[c] = cp.shift;
-    const HistoryVector h = history_map_.find(p.id[cp.i], p.id[cp.j]);
-    list.history_x[c] = h.x;
-    list.history_y[c] = h.y;
+    if (!merge) {
+      const HistoryVector h = history_map_.find(p.id[cp.i], p.id[cp.j]);
+      list.history_x[c] = h.x;
+      list.history_y[c] = h.y;
+    }
+  }
+  if (merge) {
+    // Both lists hold particle a's i-side pairs contiguously, ordered by the partner's id
+    // (each partner once): one two-pointer pass per particle carries the histories over.
+#pragma omp parallel for schedule(static)
+    for (std::int64_t a = 0; a < ni; ++a) {
+      std::uint32_t o = old_group_[a];
+      const std::uint32_t o_end = old_group_[a + 1];
+      for (std::uint32_t c = group[a]; c < group[a + 1]; ++c) {
+        const std::int64_t id = p.id[list.j[c]];
+        while (o < o_end && p.id[old_j_[o]] < id) ++o;
+        if (o < o_end && old_j_[o] == list.j[c]) {
+          list.history_x[c] = old_history_x_[o];
+          list.history_y[c] = old_history_y_[o];
+        }
+      }
+    }
   }
 
   list.update_pair_constants(p.mass.data(), p.radius.data());
@@ -153,6 +183,21 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
   state_.built = true;
   ++state_.builds;
   return wrapped;
+}
+
+bool NeighbourSearch::merge_source(const VerletList& list, std::size_t n) {
+  // A list this search built for the same particles: grouped by i (nondecreasing), each
+  // group ordered by partner id, indices valid. Anything else goes through the map.
+  if (!state_.built || state_.x.size() != n || list.incident_start.size() != n + 1) return false;
+  old_group_.assign(n + 1, 0);
+  for (std::size_t c = 0; c < list.size(); ++c) {
+    if (list.i[c] < 0 || static_cast<std::size_t>(list.i[c]) >= n || list.j[c] < 0 ||
+        static_cast<std::size_t>(list.j[c]) >= n || (c > 0 && list.i[c] < list.i[c - 1]))
+      return false;
+    ++old_group_[static_cast<std::size_t>(list.i[c]) + 1];
+  }
+  for (std::size_t a = 0; a < n; ++a) old_group_[a + 1] += old_group_[a];
+  return true;
 }
 
 bool NeighbourSearch::needs_rebuild(const Particles& p, const LeesEdwardsBox& box,
