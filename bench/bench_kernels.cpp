@@ -205,8 +205,7 @@ void BM_ReducePairForces(benchmark::State& state) {
   select_contact_kernel(KernelIsa::reference, true, false)(
       s.view(), list.view(), 0, list.size(), s.shifts, s.settings.law, s.settings.dt, nullptr);
   Particles p = s.particles;
-  const PairRecordView records{list.force_x.data(), list.force_y.data(), list.torque_unit.data(),
-                               list.incident_start.data(), list.incident.data()};
+  const PairRecordView records = list.record_view();
   for (auto _ : state) {
     reduce_pair_forces(records, p.radius.data(), p.fx.data(), p.fy.data(), p.torque.data(), 0,
                        p.size());

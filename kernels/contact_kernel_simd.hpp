@@ -122,29 +122,19 @@ struct ShiftLookup<xsimd::avx512f> {
 
 /// Whether the kernel for A loads the kinematic rows (when given) instead of gathering.
 /// Measured (bench_kernels, load:rows against load:gather): AVX-512 1.7x faster per pair,
-/// AVX2 the same; the scalar-load version below is 3x slower for SSE2 than its gathers
-/// (store-forwarding stalls), so SSE2 keeps gathering.
+/// AVX2 the same; rows built from scalar loads were 3x slower for SSE2 than its gathers
+/// (store-forwarding stalls), so SSE2 keeps gathering and has no load_rows.
 template <class A>
 inline constexpr bool kLoadsRows = false;
 
-/// x, y, vx, vy of the W particles idx[0..valid) (missing lanes read particle 0), from
-/// the kinematic rows. Generic version: scalar loads.
+/// x, y, vx, vy of W particles. load_rows fills them for the particles idx[0..valid)
+/// (missing lanes read particle 0) from the kinematic rows; it exists only for the
+/// architectures with kLoadsRows (defined below).
 template <class A>
 struct Kinematics {
   using B = xsimd::batch<double, A>;
-  static constexpr std::size_t W = B::size;
   B x, y, vx, vy;
-  void load_rows(const double* rows, const std::int32_t* idx, std::size_t valid) {
-    alignas(64) double v[4][W];
-    for (std::size_t l = 0; l < W; ++l) {
-      const double* r = rows + kKinematicRow * static_cast<std::size_t>(l < valid ? idx[l] : 0);
-      for (std::size_t f = 0; f < 4; ++f) v[f][l] = r[f];
-    }
-    x = B::load_aligned(v[0]);
-    y = B::load_aligned(v[1]);
-    vx = B::load_aligned(v[2]);
-    vy = B::load_aligned(v[3]);
-  }
+  void load_rows(const double* rows, const std::int32_t* idx, std::size_t valid);
 };
 
 #if defined(__AVX512F__)
@@ -255,10 +245,15 @@ void contact_forces_simd(const ParticleView& p, const PairView& pairs, std::size
     bj.load(pairs.j + c, valid);
     bk.load(pairs.shift + c, valid);
     Kinematics<A> ki, kj;
-    if (kLoadsRows<A> && p.rows) {
-      ki.load_rows(p.rows, pairs.i + c, valid);
-      kj.load_rows(p.rows, pairs.j + c, valid);
-    } else {
+    bool from_rows = false;
+    if constexpr (kLoadsRows<A>) {
+      if (p.rows) {
+        ki.load_rows(p.rows, pairs.i + c, valid);
+        kj.load_rows(p.rows, pairs.j + c, valid);
+        from_rows = true;
+      }
+    }
+    if (!from_rows) {
       ki = {bi.gather(p.x), bi.gather(p.y), bi.gather(p.vx), bi.gather(p.vy)};
       kj = {bj.gather(p.x), bj.gather(p.y), bj.gather(p.vx), bj.gather(p.vy)};
     }

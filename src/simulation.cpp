@@ -49,14 +49,13 @@ std::size_t chunk_end(std::int64_t b, std::int64_t n) {
 }
 }  // namespace
 
-ParticlePassArgs Simulation::particle_pass_args() {
-  Particles& p = particles_;
+ParticlePassArgs particle_pass_args(Particles& p, const VerletList& list, double* rows,
+                                    const EngineSettings& settings) {
   ParticlePassArgs a;
-  a.records = PairRecordView{list_.force_x.data(), list_.force_y.data(), list_.torque_unit.data(),
-                             list_.incident_start.data(), list_.incident.data()};
+  a.records = list.record_view();
   a.radius = p.radius.data();
-  a.drag = settings_.viscous_damping;
-  a.dt = settings_.dt;
+  a.drag = settings.viscous_damping;
+  a.dt = settings.dt;
   a.half_dt_over_mass = p.half_dt_over_mass.data();
   a.half_dt_over_inertia = p.half_dt_over_inertia.data();
   a.fx = p.fx.data();
@@ -67,7 +66,7 @@ ParticlePassArgs Simulation::particle_pass_args() {
   a.omega = p.omega.data();
   a.x = p.x.data();
   a.y = p.y.data();
-  a.rows = kinematic_rows_.data();
+  a.rows = rows;
   return a;
 }
 
@@ -80,7 +79,7 @@ void Simulation::kick_drift(bool close_previous_step) {
   std::vector<DisplacementMaxima>& per_chunk = chunk_maxima_;
   kinematic_rows_.resize(kKinematicRow * padded_size(p.size()));
   per_chunk.assign(static_cast<std::size_t>(chunks), DisplacementMaxima{});
-  ParticlePassArgs args = particle_pass_args();
+  ParticlePassArgs args = particle_pass_args(particles_, list_, kinematic_rows_.data(), settings_);
   // Fused: the previous step's reduction and closing half kick of the same particles (the
   // same operations in the same order as reduce(true) followed by this pass).
   args.reduce = close_previous_step;
@@ -138,7 +137,7 @@ void Simulation::refresh_kinematic_rows() {
 void Simulation::reduce(bool kick_after) {
   const std::int64_t n = static_cast<std::int64_t>(particles_.size());
   const std::int64_t chunks = (n + kChunkParticles - 1) / kChunkParticles;
-  ParticlePassArgs args = particle_pass_args();
+  ParticlePassArgs args = particle_pass_args(particles_, list_, kinematic_rows_.data(), settings_);
   args.reduce = true;
   args.kick_after_reduce = kick_after;
   args.open = false;

@@ -39,6 +39,12 @@ struct EngineSettings {
   KernelIsa kernel = KernelIsa::automatic;
 };
 
+/// The arrays of p and list (and the kinematic rows) wired into a particle pass, with the
+/// settings' dt and drag; which parts run (reduce, open) and the skin reference are left
+/// to the caller.
+ParticlePassArgs particle_pass_args(Particles& p, const VerletList& list, double* rows,
+                                    const EngineSettings& settings);
+
 class Simulation {
  public:
   /// The box gives Lx, Ly, the shear rate, dt and the offset s(n) of every step n; the run
@@ -125,7 +131,6 @@ class Simulation {
   /// previous step's closing half kick in the same pass.
   void kick_drift(bool close_previous_step);
   void reduce(bool kick_after);
-  ParticlePassArgs particle_pass_args();
   void refresh_kinematic_rows();
 
   Particles particles_;

@@ -8,6 +8,7 @@
 
 #include "aligned_vector.hpp"
 #include "contact_kernel_scalar.hpp"
+#include "pair_force_reduction.hpp"
 
 namespace dstmd {
 
@@ -35,6 +36,11 @@ struct VerletList {
     return PairView{i.data(),         j.data(),       shift.data(),       history_x.data(),
                     history_y.data(), force_x.data(), force_y.data(), torque_unit.data(),
                     effective_mass.data(), radius_i.data(), radius_j.data()};
+  }
+  /// The force records and incident lists as the reduction reads them.
+  PairRecordView record_view() const {
+    return PairRecordView{force_x.data(), force_y.data(), torque_unit.data(),
+                          incident_start.data(), incident.data()};
   }
   /// Recompute the per-pair constants (m_eff in LAMMPS's formula and order, radii).
   void update_pair_constants(const double* mass, const double* radius);

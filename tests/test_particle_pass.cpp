@@ -36,29 +36,13 @@ PassOutput run_pass(ParticlePassFn pass) {
     y0[a] += 1e-3 * static_cast<double>(a % 5);
   }
   out.rows.assign(kKinematicRow * padded_size(p.size()), 0.0);
-  ParticlePassArgs a;
+  ParticlePassArgs a = particle_pass_args(p, list, out.rows.data(), settings);
   a.reduce = true;
   a.kick_after_reduce = true;
-  a.records = PairRecordView{list.force_x.data(), list.force_y.data(), list.torque_unit.data(),
-                             list.incident_start.data(), list.incident.data()};
-  a.radius = p.radius.data();
-  a.drag = settings.viscous_damping;
   a.open = true;
-  a.dt = settings.dt;
-  a.half_dt_over_mass = p.half_dt_over_mass.data();
-  a.half_dt_over_inertia = p.half_dt_over_inertia.data();
-  a.fx = p.fx.data();
-  a.fy = p.fy.data();
-  a.torque = p.torque.data();
-  a.vx = p.vx.data();
-  a.vy = p.vy.data();
-  a.omega = p.omega.data();
-  a.x = p.x.data();
-  a.y = p.y.data();
   a.x0 = x0.data();
   a.y0 = y0.data();
   a.gamma = 3e-4;
-  a.rows = out.rows.data();
   // Two uneven ranges: the remainder loops run too.
   const std::size_t cut = p.size() / 3 + 1;
   pass(a, 0, cut, out.maxima);
