@@ -55,8 +55,9 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
   // 1. Keep the histories of the old list. Particles keep their indices unless re-sorted:
   // then the old list itself is the record (merged per particle below, no hashing);
   // otherwise the non-zero histories go into the map keyed by particle ids.
-  const bool merge = !resort && merge_source(list, n);
+  const bool merge = !resort && merge_source(list, p);
   if (merge) {
+    std::swap(old_i_, list.i);
     std::swap(old_j_, list.j);
     std::swap(old_history_x_, list.history_x);
     std::swap(old_history_y_, list.history_y);
@@ -97,22 +98,26 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
       cp.shift = shift_index(-shift_kx(cp.shift), -shift_ky(cp.shift));
     }
   }
-  // Pairs grouped by i (counting sort), each group in partner-id order: the reduction then
-  // reads a particle's i-side records contiguously, and the kernel's i gathers are local.
+  // Pairs grouped by their owner, the endpoint of smaller index (counting sort), each group
+  // in (partner id, shift) order. Every pair of particle a then sits in the group of a
+  // particle <= a: once the kernel has passed a's group, a's forces are complete, which
+  // lets a run stream kernel, reduction and integration chunk by chunk (ARCHITECTURE.md).
+  auto owner = [](const CandidatePair& cp) { return cp.i < cp.j ? cp.i : cp.j; };
+  auto partner = [](const CandidatePair& cp) { return cp.i < cp.j ? cp.j : cp.i; };
   std::vector<std::uint32_t> group(n + 1, 0);
-  for (const CandidatePair& cp : candidates_) ++group[cp.i + 1];
+  for (const CandidatePair& cp : candidates_) ++group[owner(cp) + 1];
   for (std::size_t a = 0; a < n; ++a) group[a + 1] += group[a];
   sorted_.resize(candidates_.size());
   {
     std::vector<std::uint32_t> fill(group.begin(), group.end() - 1);
-    for (const CandidatePair& cp : candidates_) sorted_[fill[cp.i]++] = cp;
+    for (const CandidatePair& cp : candidates_) sorted_[fill[owner(cp)]++] = cp;
   }
   const std::int64_t ni = static_cast<std::int64_t>(n);
 #pragma omp parallel for schedule(static)
   for (std::int64_t a = 0; a < ni; ++a)
     std::sort(sorted_.begin() + group[a], sorted_.begin() + group[a + 1],
               [&](const CandidatePair& u, const CandidatePair& v) {
-                return std::pair(p.id[u.j], u.shift) < std::pair(p.id[v.j], v.shift);
+                return std::pair(p.id[partner(u)], u.shift) < std::pair(p.id[partner(v)], v.shift);
               });
   list.resize(sorted_.size());
   const std::int64_t np = static_cast<std::int64_t>(sorted_.size());
@@ -129,28 +134,30 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
     }
   }
   if (merge) {
-    // Both lists hold particle a's i-side pairs contiguously, ordered by the partner's id
-    // (each partner once): one two-pointer pass per particle carries the histories over.
+    // Both lists hold particle a's owned pairs contiguously, ordered by the partner's id,
+    // and orient each pair by id: one two-pointer pass per particle carries the histories
+    // over. Matched by partner alone, like the map's id-pair keys (a contact whose image
+    // shift changed at the wrap keeps its history).
 #pragma omp parallel for schedule(static)
     for (std::int64_t a = 0; a < ni; ++a) {
       std::uint32_t o = old_group_[a];
       const std::uint32_t o_end = old_group_[a + 1];
+      auto old_partner = [&](std::uint32_t q) { return old_i_[q] == a ? old_j_[q] : old_i_[q]; };
       for (std::uint32_t c = group[a]; c < group[a + 1]; ++c) {
-        const std::int64_t id = p.id[list.j[c]];
-        while (o < o_end && p.id[old_j_[o]] < id) ++o;
-        if (o < o_end && old_j_[o] == list.j[c]) {
+        const std::int32_t b = list.i[c] == a ? list.j[c] : list.i[c];
+        while (o < o_end && p.id[old_partner(o)] < p.id[b]) ++o;
+        if (o < o_end && old_partner(o) == b) {
           list.history_x[c] = old_history_x_[o];
           list.history_y[c] = old_history_y_[o];
         }
       }
     }
   }
+  list.owner_start = std::move(group);
 
   list.update_pair_constants(p.mass.data(), p.radius.data());
 
-  // 5. Incident pairs per particle, ordered by partner id (then shift). Partners of smaller
-  // id are those where the particle is the j side: they come first, then the particle's
-  // own contiguous i-side group.
+  // 5. Incident pairs per particle, ordered by partner id (then shift).
   list.incident_start.assign(n + 1, 0);
   for (std::size_t c = 0; c < list.size(); ++c) {
     ++list.incident_start[list.i[c] + 1];
@@ -185,18 +192,14 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
   return wrapped;
 }
 
-bool NeighbourSearch::merge_source(const VerletList& list, std::size_t n) {
-  // A list this search built for the same particles: grouped by i (nondecreasing), each
-  // group ordered by partner id, indices valid. Anything else goes through the map.
-  if (!state_.built || state_.x.size() != n || list.incident_start.size() != n + 1) return false;
-  old_group_.assign(n + 1, 0);
-  for (std::size_t c = 0; c < list.size(); ++c) {
-    if (list.i[c] < 0 || static_cast<std::size_t>(list.i[c]) >= n || list.j[c] < 0 ||
-        static_cast<std::size_t>(list.j[c]) >= n || (c > 0 && list.i[c] < list.i[c - 1]))
-      return false;
-    ++old_group_[static_cast<std::size_t>(list.i[c]) + 1];
-  }
-  for (std::size_t a = 0; a < n; ++a) old_group_[a + 1] += old_group_[a];
+bool NeighbourSearch::merge_source(const VerletList& list, const Particles& p) {
+  const std::size_t n = p.size();
+  // A list this search built for the same particles: indices valid, grouped by owner (see
+  // rebuild). Anything else goes through the map.
+  if (!state_.built || state_.x.size() != n || list.incident_start.size() != n + 1 ||
+      !list.grouped_by_owner(n, p.id.data()))
+    return false;
+  old_group_ = list.owner_start;
   return true;
 }
 

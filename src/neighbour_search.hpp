@@ -80,13 +80,13 @@ class NeighbourSearch {
   BuildState state_;
   CellGrid grid_;
   /// True if `list` can be merged with the next one by index (it was built here for these
-  /// n particles); fills old_group_.
-  bool merge_source(const VerletList& list, std::size_t n);
+  /// particles, grouped by owner); fills old_group_.
+  bool merge_source(const VerletList& list, const Particles& p);
 
   TangentialHistoryMap history_map_;
   std::vector<CandidatePair> candidates_, sorted_;
-  // The previous list's partners, histories and i-groups, kept for the merge.
-  aligned_vector<std::int32_t> old_j_;
+  // The previous list's pairs, histories and owner groups, kept for the merge.
+  aligned_vector<std::int32_t> old_i_, old_j_;
   aligned_vector<double> old_history_x_, old_history_y_;
   std::vector<std::uint32_t> old_group_;
 };

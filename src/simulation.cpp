@@ -1,5 +1,7 @@
 #include "simulation.hpp"
 
+#include <omp.h>
+
 #include <stdexcept>
 #include <utility>
 
@@ -36,14 +38,38 @@ void Simulation::maybe_rebuild(std::int64_t geometry_step) {
   if (rebuild) {
     const NeighbourSearch::WrapResult w = search_.rebuild(particles_, box_, geometry_step, list_);
     crossings_ += w.crossings;
+    list_grouped_ = true;  // rebuild() groups by owner
+    ++list_generation_;
     rows_current_ = false;  // wrapped and possibly re-sorted
     wrap_energy_ += w.kinetic_energy_change;
   }
 }
 
+ShiftTable Simulation::prepare_force_evaluation() {
+  maybe_rebuild(step_);
+  refresh_kinematic_rows();
+  return ShiftTable::make(box_.lx(), box_.ly(), search_.list_offset(box_, step_),
+                          box_.boundary_velocity());
+}
+
+ParticleView Simulation::particle_view() const {
+  const Particles& p = particles_;
+  return ParticleView{p.x.data(),     p.y.data(),      p.vx.data(),   p.vy.data(),
+                      p.omega.data(), p.radius.data(), p.mass.data(), kinematic_rows_.data()};
+}
+
 namespace {
 // Particle chunks (chunked_sum.hpp holds the length, shared with the analyses).
 constexpr std::int64_t kChunkParticles = static_cast<std::int64_t>(kParticleChunk);
+// Particles per chunk of a streamed step: long enough for the hardware prefetcher's streams
+// (2048 against 512 measured -4 % at N = 16384 and -11 % at N = 1M, bench/RESULTS.md), short
+// enough that a chunk's records are still in L2 when its particles are reduced, and at most
+// a quarter of a thread's share so that small systems still use every thread.
+std::size_t stream_chunk(std::size_t n, int threads) {
+  std::size_t chunk = 2048;
+  while (chunk > 512 && chunk * 4 * static_cast<std::size_t>(threads) > n) chunk /= 2;
+  return chunk;
+}
 std::size_t chunk_end(std::int64_t b, std::int64_t n) {
   return static_cast<std::size_t>(b + kChunkParticles < n ? b + kChunkParticles : n);
 }
@@ -70,7 +96,7 @@ ParticlePassArgs particle_pass_args(Particles& p, const VerletList& list, double
   return a;
 }
 
-void Simulation::kick_drift(bool close_previous_step) {
+void Simulation::kick_drift() {
   Particles& p = particles_;
   const std::int64_t n = static_cast<std::int64_t>(p.size());
   const NeighbourSearch::BuildState& build = search_.build_state();
@@ -80,10 +106,6 @@ void Simulation::kick_drift(bool close_previous_step) {
   kinematic_rows_.resize(kKinematicRow * padded_size(p.size()));
   per_chunk.assign(static_cast<std::size_t>(chunks), DisplacementMaxima{});
   ParticlePassArgs args = particle_pass_args(particles_, list_, kinematic_rows_.data(), settings_);
-  // Fused: the previous step's reduction and closing half kick of the same particles (the
-  // same operations in the same order as reduce(true) followed by this pass).
-  args.reduce = close_previous_step;
-  args.kick_after_reduce = true;
   args.open = true;
   args.x0 = reference ? build.x.data() : nullptr;
   args.y0 = reference ? build.y.data() : nullptr;
@@ -104,20 +126,92 @@ void Simulation::kick_drift(bool close_previous_step) {
 void Simulation::run(std::int64_t steps) {
   if (steps <= 0) return;
   if (!forces_valid_) setup();
-  // Between steps the forces are only needed by the next step's first half kick, so the
-  // reduction + closing kick of step k shares a pass with the opening kick + drift of
-  // step k + 1; the last step closes normally and leaves the complete state.
-  kick_drift(false);
-  NoHook none;
+  ensure_owner_groups();
+  // Streamed (stream_schedule.hpp): each step is one pass in which the kernel, the
+  // reduction, the closing half kick and the next step's opening half kick + drift + rows
+  // follow each other chunk by chunk; the last step closes normally and leaves the complete
+  // state. The same operations per pair and per particle as step(), in the same order.
+  kick_drift();
+  forces_valid_ = false;
   for (std::int64_t k = 0; k < steps; ++k) {
-    if (k > 0) kick_drift(true);
-    compute_pair_records<true>(none);
-    forces_valid_ = false;  // records computed, not yet reduced
+    streamed_step(k + 1 < steps);
     ++step_;
   }
-  reduce(true);
   rows_current_ = false;
   forces_valid_ = true;
+}
+
+void Simulation::ensure_owner_groups() {
+  if (list_grouped_) return;
+  if (!list_.grouped_by_owner(particles_.size(), particles_.id.data()))
+    list_.group_by_owner(particles_.size(), particles_.id.data());
+  list_grouped_ = true;
+  ++list_generation_;
+}
+
+void Simulation::streamed_step(bool open_next) {
+  const ShiftTable shifts = prepare_force_evaluation();
+  Particles& p = particles_;
+  const std::size_t n = p.size();
+  const int threads = omp_get_max_threads();
+  if (schedule_generation_ != list_generation_ || schedule_.threads != threads ||
+      schedule_.particles != n) {
+    schedule_ = make_stream_schedule(list_, n, threads, stream_chunk(n, threads), 8);
+    schedule_generation_ = list_generation_;
+  }
+  const StreamSchedule& s = schedule_;
+  const std::size_t chunks = s.chunks();
+
+  const ParticleView pv = particle_view();
+  const PairView pairs = list_.view();
+  ParticlePassArgs args = particle_pass_args(p, list_, kinematic_rows_.data(), settings_);
+  args.reduce = true;
+  args.kick_after_reduce = true;
+  args.open = open_next;
+  const NeighbourSearch::BuildState& build = search_.build_state();
+  const bool reference = build.built && build.x.size() == n;
+  args.x0 = reference ? build.x.data() : nullptr;
+  args.y0 = reference ? build.y.data() : nullptr;
+  // The opening drift belongs to the next step: its displacement is measured for the
+  // geometry of the next force evaluation.
+  args.gamma = reference ? search_.strain_since_build(box_, step_ + 1) : 0.0;
+  // One slot per chunk, then one per thread for its deferred runs.
+  std::vector<DisplacementMaxima>& maxima = chunk_maxima_;
+  maxima.assign(chunks + static_cast<std::size_t>(threads), DisplacementMaxima{});
+
+  auto own_chunks = [&](int t) {
+    for (std::size_t k = s.chunk_begin[t]; k < s.chunk_begin[t + 1]; ++k) {
+      update_kernel_(pv, pairs, s.pair_begin[k], s.pair_begin[k + 1], shifts, settings_.law,
+                     settings_.dt, nullptr);
+      for (std::size_t r = s.run_begin[k]; r < s.run_begin[k + 1]; ++r)
+        particle_pass_(args, s.runs[r].begin, s.runs[r].end, maxima[k]);
+    }
+  };
+  auto deferred_runs = [&](int t) {
+    for (std::size_t r = s.deferred_begin[t]; r < s.deferred_begin[t + 1]; ++r)
+      particle_pass_(args, s.deferred[r].begin, s.deferred[r].end, maxima[chunks + t]);
+  };
+#pragma omp parallel num_threads(threads)
+  {
+    if (omp_get_num_threads() == threads) {
+      const int t = omp_get_thread_num();
+      own_chunks(t);
+#pragma omp barrier
+      deferred_runs(t);
+    } else {
+      // A smaller team than planned (OpenMP may give fewer threads): one thread runs the
+      // plan in an order that keeps its dependencies (all kernels before any deferred run).
+#pragma omp master
+      {
+        for (int t = 0; t < threads; ++t) own_chunks(t);
+        for (int t = 0; t < threads; ++t) deferred_runs(t);
+      }
+    }
+  }
+  rows_current_ = open_next;
+  displacement_ = DisplacementMaxima{};
+  for (const auto& m : maxima) displacement_.merge(m);  // order-independent maxima
+  displacement_valid_ = open_next && reference;
 }
 
 void Simulation::refresh_kinematic_rows() {
@@ -174,6 +268,7 @@ void Simulation::restore(Snapshot s) {
   particles_.update_integration_factors(settings_.dt, settings_.inertia);
   list_ = std::move(s.list);
   list_.update_pair_constants(particles_.mass.data(), particles_.radius.data());
+  list_grouped_ = false;  // a list from an older version may be grouped differently
   search_.set_build_state(std::move(s.build));
   step_ = s.step;
   crossings_ = s.crossings;

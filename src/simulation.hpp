@@ -2,11 +2,14 @@
 // and advances them by velocity-Verlet steps exactly as LAMMPS fix nve/sphere +
 // gran/hooke/history + fix deform xy erate remap v (SPEC.md sections 1-3).
 //
-// One step (ARCHITECTURE.md), three passes:
+// One step() (ARCHITECTURE.md), three passes:
 //   1. half kick + drift + non-affine displacement maxima          (per particle)
 //   2. [rebuild: wrap, re-sort, list, history migration] + contact kernel (per pair)
 //   3. per-particle reduction + half kick                          (per particle)
-// The forces of step n see the offset s(n-1): LAMMPS sets the tilt at the end of a step.
+// run(k) does the same operations streamed: after the rebuild check, one pass per step in
+// which passes 2, 3 and the next step's pass 1 follow each other chunk by chunk
+// (stream_schedule.hpp). The forces of step n see the offset s(n-1): LAMMPS sets the tilt
+// at the end of a step.
 #pragma once
 
 #include <cstdint>
@@ -21,6 +24,7 @@
 #include "pair_force_reduction.hpp"
 #include "particle_pass.hpp"
 #include "particles.hpp"
+#include "stream_schedule.hpp"
 #include "velocity_verlet.hpp"
 #include "verlet_list.hpp"
 
@@ -65,7 +69,7 @@ class Simulation {
     step(none);
   }
   /// `steps` plain steps (no hook): bitwise the same as calling step() that many times,
-  /// with the reduction of each step fused into the next step's first pass.
+  /// each step streamed in one pass (stream_schedule.hpp).
   void run(std::int64_t steps);
 
   /// Re-evaluate forces at the current state without touching the history, with a hook
@@ -86,7 +90,11 @@ class Simulation {
   const LeesEdwardsBox& box() const { return box_; }
   const EngineSettings& settings() const { return settings_; }
   const VerletList& verlet_list() const { return list_; }
-  VerletList& mutable_verlet_list() { return list_; }
+  /// Mutable access: the next run() checks the owner grouping of the pairs (and regroups).
+  VerletList& mutable_verlet_list() {
+    list_grouped_ = false;
+    return list_;
+  }
   const NeighbourSearch& neighbour_search() const { return search_; }
   /// Number of completed steps (the LAMMPS timestep).
   std::int64_t step_count() const { return step_; }
@@ -127,11 +135,19 @@ class Simulation {
   template <bool UpdateHistory, class Hook>
   void compute_pair_records(Hook& hook);
   void maybe_rebuild(std::int64_t geometry_step);
-  /// First half of a step; close_previous_step: reduce the pending records and apply the
-  /// previous step's closing half kick in the same pass.
-  void kick_drift(bool close_previous_step);
+  /// Before the kernel runs: rebuild if due, refresh stale rows; the image shifts of the
+  /// geometry (that of step n for the evaluation made during step n + 1).
+  ShiftTable prepare_force_evaluation();
+  ParticleView particle_view() const;
+  /// First half of a step: opening half kick, drift, skin measurement, kinematic rows.
+  void kick_drift();
   void reduce(bool kick_after);
   void refresh_kinematic_rows();
+  /// One step of run(): rebuild if due, then kernel + reduction + closing kick, and if
+  /// open_next the next step's opening kick + drift + rows, streamed chunk by chunk.
+  void streamed_step(bool open_next);
+  /// Regroup the list by owner if it is not (after restore() or mutable access).
+  void ensure_owner_groups();
 
   Particles particles_;
   LeesEdwardsBox box_;
@@ -141,13 +157,17 @@ class Simulation {
   ContactKernelFn update_kernel_ = nullptr, setup_kernel_ = nullptr;
   ParticlePassFn particle_pass_ = nullptr;  ///< per-particle passes for the kernel's ISA
   DisplacementMaxima displacement_;  ///< measured by kick_drift() for the rebuild decision
-  std::vector<DisplacementMaxima> chunk_maxima_;  ///< per-chunk scratch of kick_drift()
+  std::vector<DisplacementMaxima> chunk_maxima_;  ///< per-chunk scratch of the passes
   bool displacement_valid_ = false;
   // (x, y, vx, vy) rows for the vector kernels (kinematic_rows.hpp), written by
   // kick_drift() and, when stale, before a force evaluation.
   aligned_vector<double> kinematic_rows_;
   bool rows_current_ = false;  ///< rows match the arrays; cleared after every evaluation
   std::vector<ContactSampleBuffer> samples_;  ///< one per kernel chunk, at sampling steps
+  bool list_grouped_ = true;          ///< list_ known to be grouped by owner
+  std::uint64_t list_generation_ = 0;  ///< changes whenever list_ may have changed
+  std::uint64_t schedule_generation_ = ~std::uint64_t{0};
+  StreamSchedule schedule_;            ///< made for list generation schedule_generation_
   std::int64_t step_ = 0;
   std::int64_t crossings_ = 0;
   double wrap_energy_ = 0.0;
@@ -166,16 +186,8 @@ void Simulation::evaluate_forces(Hook& hook) {
 
 template <bool UpdateHistory, class Hook>
 void Simulation::compute_pair_records(Hook& hook) {
-  // The geometry of the force evaluation made during step n+1 is that of step n.
-  const std::int64_t geometry_step = step_;
-  maybe_rebuild(geometry_step);
-  const ShiftTable shifts =
-      ShiftTable::make(box_.lx(), box_.ly(), search_.list_offset(box_, geometry_step),
-                       box_.boundary_velocity());
-  refresh_kinematic_rows();
-  const ParticleView pv{particles_.x.data(),     particles_.y.data(),      particles_.vx.data(),
-                        particles_.vy.data(),    particles_.omega.data(),  particles_.radius.data(),
-                        particles_.mass.data(),  kinematic_rows_.data()};
+  const ShiftTable shifts = prepare_force_evaluation();
+  const ParticleView pv = particle_view();
   const PairView pairs = list_.view();
   const std::size_t npairs = list_.size();
   constexpr std::size_t kChunk = 512;  // a multiple of every vector width
@@ -209,7 +221,7 @@ void Simulation::compute_pair_records(Hook& hook) {
 template <class Hook>
 void Simulation::step(Hook& hook) {
   if (!forces_valid_) setup();
-  kick_drift(false);
+  kick_drift();
   evaluate_forces<true, true>(hook);
   ++step_;
 }

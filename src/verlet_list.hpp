@@ -28,6 +28,10 @@ struct VerletList {
   // list rebuilds, particle re-sorting nor thread count.
   std::vector<std::uint32_t> incident_start;
   std::vector<std::uint32_t> incident;
+  // Pairs are grouped by owner, the endpoint of smaller index: the pairs owned by particle a
+  // are [owner_start[a], owner_start[a + 1]), ordered by the partner's id (then shift).
+  // Derived from i and j (not checkpointed); see grouped_by_owner().
+  std::vector<std::uint32_t> owner_start;
 
   std::size_t size() const { return n_; }
   /// Resize the pair arrays to n pairs (padded); history and records zeroed.
@@ -44,6 +48,13 @@ struct VerletList {
   }
   /// Recompute the per-pair constants (m_eff in LAMMPS's formula and order, radii).
   void update_pair_constants(const double* mass, const double* radius);
+  /// True if the pairs are grouped by owner with partner ids increasing in each group
+  /// (`id` the particle ids) and owner_start indexes them, for n particles.
+  bool grouped_by_owner(std::size_t n, const std::int64_t* id) const;
+  /// Reorder the pairs (with their history, records and constants) into owner groups in
+  /// (partner id, shift) order, fix the incident entries and set owner_start. Changes no
+  /// value of any pair, only where it is stored; incident order is kept.
+  void group_by_owner(std::size_t n, const std::int64_t* id);
   /// Heap bytes held by the list.
   std::size_t bytes() const;
 

@@ -22,9 +22,11 @@ struct Outcome {
   std::size_t sliding_or_stuck = 0;
 };
 
-/// How the steps are driven: one Simulation::run call (the reduction of each step fused
-/// into the next step's first pass), one step() call per step, or run() in uneven pieces.
-enum class Driving { run, single_steps, pieces };
+/// How the steps are driven: one Simulation::run call (each step streamed in one pass),
+/// one step() call per step, run() in uneven pieces, or one run() call from inside a
+/// parallel region of the caller (a library user's driver: the team is smaller than
+/// planned, and the streamed schedule runs on one thread).
+enum class Driving { run, single_steps, pieces, nested };
 
 Outcome run(double rate, int steps, bool every_step, int sort_every, double v, int threads = 1,
             int lattice = 20, Driving driving = Driving::run) {
@@ -50,9 +52,16 @@ Outcome run(double rate, int steps, bool every_step, int sort_every, double v, i
     sim.run(steps);
   } else if (driving == Driving::single_steps) {
     for (int k = 0; k < steps; ++k) sim.step();
-  } else {
+  } else if (driving == Driving::pieces) {
     for (int done = 0, piece = 1; done < steps; done += piece, piece = piece % 37 + 5)
       sim.run(std::min(piece, steps - done));
+  } else {
+    omp_set_max_active_levels(1);
+#pragma omp parallel num_threads(2)
+    {
+#pragma omp single
+      sim.run(steps);
+    }
   }
   omp_set_num_threads(saved);
   Outcome r;
@@ -132,11 +141,48 @@ TEST(FusedRun, RunEqualsSingleStepsAndPiecesBitwise) {
   EXPECT_TRUE(bitwise_equal(fused, pieces));
 }
 
-TEST(Threads, OneAndTwoThreadsGiveBitwiseIdenticalTrajectories) {
+TEST(FusedRun, ARestoredListInAnotherPairOrderContinuesBitwise) {
+  // A checkpoint of an older version stores its pairs in another order (grouped by the
+  // id-smaller end): run() regroups them, which moves values but changes none.
+  auto scene = test::relaxed_scene(64, 64, 1.15, 1e-3, 1e-3, 3, 500);
+  EngineSettings s;
+  s.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 0.5, true, true};
+  s.neighbours.sort_every = 2;
+  const LeesEdwardsBox box(scene.lx, scene.ly, 2e-3, 0.05);
+  Simulation straight(scene.particles, box, s), restored(scene.particles, box, s);
+  straight.run(100);  // the list is rebuilt at steps 95 and 109: restored, it is used 9 times
+  Simulation::Snapshot snap = straight.snapshot();
+  test::reverse_pair_order(snap.list);
+  restored.restore(std::move(snap));
+  const std::int64_t builds = restored.neighbour_search().builds();
+  restored.run(5);
+  ASSERT_EQ(restored.neighbour_search().builds(), builds);
+  straight.run(5);
+  straight.run(150);
+  restored.run(150);
+  const Particles &a = straight.particles(), &b = restored.particles();
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    ASSERT_EQ(a.x[k], b.x[k]);
+    ASSERT_EQ(a.vx[k], b.vx[k]);
+    ASSERT_EQ(a.omega[k], b.omega[k]);
+    ASSERT_EQ(a.fy[k], b.fy[k]);
+  }
+}
+
+TEST(Threads, OneTwoAndThreeThreadsGiveBitwiseIdenticalTrajectories) {
   const Outcome one = run(2e-3, 300, false, 2, 2e-3, 1, 64);
   const Outcome two = run(2e-3, 300, false, 2, 2e-3, 2, 64);
+  const Outcome three = run(2e-3, 300, false, 2, 2e-3, 3, 64);
   ASSERT_GT(one.by_id.size(), 4000u);
   EXPECT_TRUE(bitwise_equal(one, two));
+  EXPECT_TRUE(bitwise_equal(one, three));
+}
+
+TEST(Threads, RunInsideTheCallersParallelRegionGivesTheSameTrajectory) {
+  const Outcome planned = run(2e-3, 200, false, 2, 2e-3, 2, 64, Driving::run);
+  const Outcome nested = run(2e-3, 200, false, 2, 2e-3, 2, 64, Driving::nested);
+  ASSERT_GT(planned.builds, 2);
+  EXPECT_TRUE(bitwise_equal(planned, nested));
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include "test_support.hpp"
 
+#include <algorithm>
+
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -99,6 +101,19 @@ Scene random_scene(std::size_t n, double lx, double ly, std::uint64_t seed) {
     p.y[a] = ly * rng.uniform();
   }
   return s;
+}
+
+void reverse_pair_order(VerletList& list) {
+  const std::size_t np = list.size();
+  auto reverse = [&](auto& a) { std::reverse(a.begin(), a.begin() + np); };
+  reverse(list.i);
+  reverse(list.j);
+  reverse(list.shift);
+  for (auto* a : {&list.history_x, &list.history_y, &list.force_x, &list.force_y,
+                  &list.torque_unit, &list.effective_mass, &list.radius_i, &list.radius_j})
+    reverse(*a);
+  for (std::uint32_t& e : list.incident)
+    e = static_cast<std::uint32_t>(((np - 1 - (e >> 1)) << 1) | (e & 1u));
 }
 
 }  // namespace dstmd::test

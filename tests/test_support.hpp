@@ -52,4 +52,8 @@ Scene relaxed_scene(int nx, int ny, double spacing, double v, double w, std::uin
 /// Uniform random disks (overlaps allowed) for geometry-only tests.
 Scene random_scene(std::size_t n, double lx, double ly, std::uint64_t seed);
 
+/// Reverse the storage order of the list's pairs (every per-pair array, the incident
+/// entries follow; owner_start is left stale): the same list, no longer grouped by owner.
+void reverse_pair_order(VerletList& list);
+
 }  // namespace dstmd::test

@@ -1,0 +1,72 @@
+#include "stream_schedule.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace dstmd {
+
+std::size_t StreamSchedule::deferred_particles() const {
+  std::size_t count = 0;
+  for (const ParticleRun& r : deferred) count += r.end - r.begin;
+  return count;
+}
+
+StreamSchedule make_stream_schedule(const VerletList& list, std::size_t n, int threads,
+                                    std::size_t chunk, std::size_t batch) {
+  if (threads < 1 || chunk == 0 || batch == 0) throw std::invalid_argument("stream schedule");
+  if (list.owner_start.size() != n + 1 || list.incident_start.size() != n + 1)
+    throw std::invalid_argument("stream schedule: list not grouped by owner");
+  StreamSchedule s;
+  s.threads = threads;
+  s.particles = n;
+  s.chunk = chunk;
+  const std::size_t chunks = (n + chunk - 1) / chunk;
+  const std::size_t npairs = list.size();
+  const auto t_count = static_cast<std::size_t>(threads);
+
+  // Contiguous blocks of chunks, as OpenMP's static schedule would split them.
+  s.chunk_begin.resize(t_count + 1);
+  for (std::size_t t = 0; t <= t_count; ++t) s.chunk_begin[t] = chunks * t / t_count;
+
+  s.pair_begin.resize(chunks + 1);
+  for (std::size_t k = 0; k < chunks; ++k) {
+    const std::size_t first = list.owner_start[k * chunk];
+    s.pair_begin[k] = std::min((first + batch - 1) / batch * batch, npairs);
+  }
+  s.pair_begin[chunks] = npairs;
+
+  // A particle is deferred if one of its pairs lies before its thread's first kernel pair.
+  std::vector<char> deferred(n, 0);
+  for (std::size_t t = 0; t < t_count; ++t) {
+    const std::size_t first_pair = s.pair_begin[s.chunk_begin[t]];
+    const std::size_t begin = std::min(s.chunk_begin[t] * chunk, n);
+    const std::size_t end = std::min(s.chunk_begin[t + 1] * chunk, n);
+    for (std::size_t a = begin; a < end; ++a)
+      for (std::uint32_t e = list.incident_start[a]; e < list.incident_start[a + 1]; ++e)
+        if ((list.incident[e] >> 1) < first_pair) {
+          deferred[a] = 1;
+          break;
+        }
+  }
+
+  // Maximal runs of each kind, chunk by chunk (deferred runs listed per thread).
+  s.run_begin.assign(chunks + 1, 0);
+  s.deferred_begin.assign(t_count + 1, 0);
+  for (std::size_t t = 0; t < t_count; ++t) {
+    for (std::size_t k = s.chunk_begin[t]; k < s.chunk_begin[t + 1]; ++k) {
+      s.run_begin[k] = s.runs.size();
+      const std::size_t end = std::min((k + 1) * chunk, n);
+      for (std::size_t a = k * chunk; a < end;) {
+        std::size_t b = a;
+        while (b < end && deferred[b] == deferred[a]) ++b;
+        (deferred[a] ? s.deferred : s.runs).push_back(ParticleRun{a, b});
+        a = b;
+      }
+    }
+    s.deferred_begin[t + 1] = s.deferred.size();
+  }
+  s.run_begin[chunks] = s.runs.size();
+  return s;
+}
+
+}  // namespace dstmd
