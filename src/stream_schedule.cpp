@@ -5,6 +5,13 @@
 
 namespace dstmd {
 
+namespace {
+// Deferred particles closer than this are joined into one run (each run is one call of the
+// vectorised particle pass): the deferred phase of a step at N = 16384 on 2 threads took
+// 9.9 us with ~90 runs of ~3 particles, 3.3 us with 2-3 runs of ~115 (omp_get_wtime).
+constexpr std::size_t kDeferralGap = 64;
+}  // namespace
+
 std::size_t StreamSchedule::deferred_particles() const {
   std::size_t count = 0;
   for (const ParticleRun& r : deferred) count += r.end - r.begin;
@@ -47,6 +54,21 @@ StreamSchedule make_stream_schedule(const VerletList& list, std::size_t n, int t
           deferred[a] = 1;
           break;
         }
+  }
+
+  // Close short gaps between deferred particles: deferring more is always correct, and
+  // every run costs a call of the vectorised particle pass.
+  for (std::size_t t = 0; t < t_count; ++t) {
+    const std::size_t begin = std::min(s.chunk_begin[t] * chunk, n);
+    const std::size_t end = std::min(s.chunk_begin[t + 1] * chunk, n);
+    std::size_t last = end;  // the last deferred particle seen
+    for (std::size_t a = begin; a < end; ++a) {
+      if (!deferred[a]) continue;
+      if (last != end && a - last <= kDeferralGap)
+        std::fill(deferred.begin() + static_cast<std::ptrdiff_t>(last),
+                  deferred.begin() + static_cast<std::ptrdiff_t>(a), 1);
+      last = a;
+    }
   }
 
   // Maximal runs of each kind, chunk by chunk (deferred runs listed per thread).

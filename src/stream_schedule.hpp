@@ -11,8 +11,9 @@
 // and computes the pairs [pair_begin[first chunk], pair_begin[end chunk]). A particle with a
 // pair computed by an earlier thread (a partner of smaller index across the thread boundary,
 // or a pair in the few that batch rounding hands to the previous thread) is *deferred*: its
-// owner integrates it only after a barrier, when all kernels are done. Nothing else crosses
-// threads. Every particle gets the same operations in the same order either way, so the
+// owner integrates it only after a barrier, when all kernels are done. Deferring more is
+// always correct; short gaps between deferred particles are closed, so that they form a
+// few long runs. Nothing else crosses threads. Every particle gets the same operations in the same order either way, so the
 // result is bitwise the same for any thread count.
 #pragma once
 

@@ -152,6 +152,9 @@ TEST(StreamSchedule, EveryDependencyHoldsForOneToFiveThreads) {
       if (threads == 2 && chunk == 512) {
         EXPECT_GT(s.deferred_particles(), 0u);
         EXPECT_LT(s.deferred_particles(), n / 8);
+        // Gaps closed: the deferred particles form a few long runs, not one per particle.
+        EXPECT_LE(s.deferred.size(), 4u);
+        for (const ParticleRun& r : s.deferred) EXPECT_GE(r.end - r.begin, 16u);
       }
     }
   }
