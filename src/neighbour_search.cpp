@@ -55,21 +55,18 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
   // 1. Keep the histories of the old list. Particles keep their indices unless re-sorted:
   // then the old list itself is the record (merged per particle below, no hashing);
   // otherwise the non-zero histories go into the map keyed by particle ids.
-  const bool merge = !resort && merge_source(list, p);
+  // If a caller had the histories keyed already (keep_histories_by_id), the map holds them
+  // and the list's indices may no longer match the particles.
+  const bool kept = histories_kept_;
+  histories_kept_ = false;
+  const bool merge = !kept && !resort && merge_source(list, p);
   if (merge) {
     std::swap(old_i_, list.i);
     std::swap(old_j_, list.j);
     std::swap(old_history_x_, list.history_x);
     std::swap(old_history_y_, list.history_y);
-  } else {
-    std::size_t nonzero = 0;
-    for (std::size_t c = 0; c < list.size(); ++c)
-      nonzero += (list.history_x[c] != 0.0 || list.history_y[c] != 0.0);
-    history_map_.clear_and_reserve(nonzero);
-    for (std::size_t c = 0; c < list.size(); ++c)
-      if (list.history_x[c] != 0.0 || list.history_y[c] != 0.0)
-        history_map_.insert(p.id[list.i[c]], p.id[list.j[c]],
-                            {list.history_x[c], list.history_y[c]});
+  } else if (!kept) {
+    key_histories(p, list);
   }
 
   // 2. Wrap with the offset of this geometry, 3. bin (and re-sort if due).
@@ -190,6 +187,25 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
   state_.built = true;
   ++state_.builds;
   return wrapped;
+}
+
+void NeighbourSearch::key_histories(const Particles& p, const VerletList& list) {
+  std::size_t nonzero = 0;
+  for (std::size_t c = 0; c < list.size(); ++c)
+    nonzero += (list.history_x[c] != 0.0 || list.history_y[c] != 0.0);
+  history_map_.clear_and_reserve(nonzero);
+  for (std::size_t c = 0; c < list.size(); ++c)
+    if (list.history_x[c] != 0.0 || list.history_y[c] != 0.0)
+      history_map_.insert(p.id[list.i[c]], p.id[list.j[c]],
+                          {list.history_x[c], list.history_y[c]});
+}
+
+void NeighbourSearch::keep_histories_by_id(const Particles& p, const VerletList& list) {
+  if (!histories_kept_) {
+    key_histories(p, list);
+    histories_kept_ = true;
+  }
+  invalidate();
 }
 
 bool NeighbourSearch::merge_source(const VerletList& list, const Particles& p) {

@@ -63,6 +63,11 @@ class NeighbourSearch {
   const TangentialHistoryMap& history_map() const { return history_map_; }
   /// Forget the current list (the next needs_rebuild() is true).
   void invalidate() { state_.built = false; }
+  /// Key the histories of `list` by the ids of `p` now, for the next rebuild, which then
+  /// ignores the list's particle indices: for a caller about to reorder, add or remove
+  /// particles. Done once until that rebuild (later calls only invalidate), so call it
+  /// before the particles change. Invalidates the list.
+  void keep_histories_by_id(const Particles& p, const VerletList& list);
 
   /// The state that decides when the next rebuild happens (checkpointed).
   struct BuildState {
@@ -73,7 +78,10 @@ class NeighbourSearch {
     aligned_vector<double> x, y;  ///< positions at the build, after wrapping
   };
   const BuildState& build_state() const { return state_; }
-  void set_build_state(BuildState s) { state_ = std::move(s); }
+  void set_build_state(BuildState s) {
+    state_ = std::move(s);
+    histories_kept_ = false;
+  }
 
  private:
   NeighbourSettings settings_;
@@ -82,6 +90,9 @@ class NeighbourSearch {
   /// True if `list` can be merged with the next one by index (it was built here for these
   /// particles, grouped by owner); fills old_group_.
   bool merge_source(const VerletList& list, const Particles& p);
+  /// Fill the map with the list's non-zero histories keyed by the ids of p.
+  void key_histories(const Particles& p, const VerletList& list);
+  bool histories_kept_ = false;  ///< the map holds the histories for the next rebuild
 
   TangentialHistoryMap history_map_;
   std::vector<CandidatePair> candidates_, sorted_;

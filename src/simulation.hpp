@@ -82,9 +82,12 @@ class Simulation {
 
   const Particles& particles() const { return particles_; }
   /// Mutable access invalidates the forces and the list: the next step runs setup again.
+  /// The tangential histories are keyed by particle id at the first call (before the
+  /// caller's changes), so the caller may move, reorder, add or remove particles (ids stay
+  /// unique); contacts between particles that remain keep their history.
   Particles& mutable_particles() {
     forces_valid_ = false;
-    search_.invalidate();
+    search_.keep_histories_by_id(particles_, list_);
     return particles_;
   }
   const LeesEdwardsBox& box() const { return box_; }

@@ -169,6 +169,43 @@ TEST(FusedRun, ARestoredListInAnotherPairOrderContinuesBitwise) {
   }
 }
 
+TEST(HistoryMigration, ParticlesReorderedByTheCallerKeepTheirContactHistories) {
+  // A library caller reorders the particles through mutable_particles(): the histories are
+  // keyed by id before the change, so the run continues bitwise as with the order kept
+  // (both take the same setup evaluation after the access). No boundary crossings here, so
+  // the summation order alone fixes the bits.
+  auto scene = test::relaxed_scene(20, 20, 1.15, 1e-4, 1e-4, 3);
+  EngineSettings s;
+  s.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 0.5, true, true};
+  const LeesEdwardsBox box(scene.lx, scene.ly, 1e-4, 0.05);
+  Simulation kept(scene.particles, box, s), reordered(scene.particles, box, s);
+  kept.run(300);
+  reordered.run(300);
+  std::size_t with_history = 0;
+  for (std::size_t c = 0; c < kept.verlet_list().size(); ++c)
+    with_history += kept.verlet_list().history_x[c] != 0.0;
+  ASSERT_GT(with_history, 100u);
+  kept.mutable_particles();
+  Particles& p = reordered.mutable_particles();
+  std::vector<std::uint32_t> reverse(p.size());
+  for (std::size_t a = 0; a < p.size(); ++a) reverse[a] = static_cast<std::uint32_t>(p.size() - 1 - a);
+  p.permute(reverse);
+  reordered.mutable_particles();  // a second access before the rebuild keys nothing again
+  kept.run(300);
+  reordered.run(300);
+  ASSERT_EQ(kept.boundary_crossings(), 0);
+  std::map<std::int64_t, std::size_t> where;
+  const Particles &a = kept.particles(), &b = reordered.particles();
+  for (std::size_t k = 0; k < b.size(); ++k) where[b.id[k]] = k;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    const std::size_t m = where.at(a.id[k]);
+    ASSERT_EQ(a.x[k], b.x[m]) << "id " << a.id[k];
+    ASSERT_EQ(a.omega[k], b.omega[m]) << "id " << a.id[k];
+    ASSERT_EQ(a.fx[k], b.fx[m]) << "id " << a.id[k];
+    ASSERT_EQ(a.torque[k], b.torque[m]) << "id " << a.id[k];
+  }
+}
+
 TEST(Threads, OneTwoAndThreeThreadsGiveBitwiseIdenticalTrajectories) {
   const Outcome one = run(2e-3, 300, false, 2, 2e-3, 1, 64);
   const Outcome two = run(2e-3, 300, false, 2, 2e-3, 2, 64);
