@@ -105,7 +105,7 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   // cell by the Lees–Edwards rule.
   const StripGrid grid(box.lx(), box.ly(), 2.0 * max_radius(p));
   StripProfile flow;
-  measure_strip_flow(p, box, grid, flow);
+  measure_strip_means(p, box, grid, flow);  // U(y) only: the strip moments are not needed
   const double c = inertia_factor(sim.settings().inertia);
   struct ParticleSums {
     Tensor2 kin;

@@ -9,24 +9,6 @@
 
 namespace dstmd {
 
-PrimaryCellImage primary_cell_image(double y, double vx, double ly, double boundary_velocity) {
-  // The operations of wrap_into_primary_cell (neighbour_search.cpp), y and vx only.
-  while (y >= ly) {
-    y -= ly;
-    vx -= boundary_velocity;
-  }
-  while (y < 0.0) {
-    y += ly;
-    vx += boundary_velocity;
-  }
-  if (y >= ly) {
-    // -tiny + Ly rounded to Ly: the point is y = 0 of this cell, crossing undone.
-    y = 0.0;
-    vx -= boundary_velocity;
-  }
-  return {y, vx};
-}
-
 StripGrid::StripGrid(double lx, double ly, double target_width)
     : lx_(lx), ly_(ly), target_(target_width) {
   if (!(std::isfinite(lx) && lx > 0.0 && std::isfinite(ly) && ly > 0.0))
@@ -39,11 +21,6 @@ StripGrid::StripGrid(double lx, double ly, double target_width)
   n_ = std::max(1, static_cast<int>(std::lround(ratio)));
   w_ = ly / n_;
   inv_w_ = 1.0 / w_;
-}
-
-int StripGrid::strip_of(double y) const {
-  // Boundaries are k * w exactly as in split_segment().
-  return std::min(n_ - 1, std::max(0, unwrapped_strip(y)));
 }
 
 std::vector<StripShare> StripGrid::segment_shares(double y_i, double dy) const {
@@ -65,8 +42,8 @@ std::vector<double> central_difference_shear_rate(const std::vector<double>& mea
   return rate;
 }
 
-void measure_strip_flow(const Particles& p, const LeesEdwardsBox& box, const StripGrid& grid,
-                        StripProfile& out) {
+std::vector<double> measure_strip_means(const Particles& p, const LeesEdwardsBox& box,
+                                        const StripGrid& grid, StripProfile& out) {
   const int n = grid.count();
   const double ly = box.ly(), vb = box.boundary_velocity();
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -117,6 +94,16 @@ void measure_strip_flow(const Particles& p, const LeesEdwardsBox& box, const Str
       mean_y[k] = sums.my[k] / out.mass[k];
     }
   }
+  return mean_y;
+}
+
+void measure_strip_flow(const Particles& p, const LeesEdwardsBox& box, const StripGrid& grid,
+                        StripProfile& out) {
+  const std::vector<double> mean_y = measure_strip_means(p, box, grid, out);
+  const int n = grid.count();
+  const std::size_t strips = static_cast<std::size_t>(n);
+  const double ly = box.ly(), vb = box.boundary_velocity();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   // Second pass about the strip means: kinetic stress and the least-squares slope
   // sum m (y - ybar)(vx - U) / sum m (y - ybar)^2 (SPEC.md section 5, estimator a).
   struct Moments {

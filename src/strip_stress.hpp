@@ -37,7 +37,25 @@ inline constexpr double kPaperStripWidth = 1.4;
 struct PrimaryCellImage {
   double y, vx;
 };
-PrimaryCellImage primary_cell_image(double y, double vx, double ly, double boundary_velocity);
+// Inline: called per particle in the sampled-step analyses.
+inline PrimaryCellImage primary_cell_image(double y, double vx, double ly,
+                                           double boundary_velocity) {
+  // The operations of wrap_into_primary_cell (neighbour_search.cpp), y and vx only.
+  while (y >= ly) {
+    y -= ly;
+    vx -= boundary_velocity;
+  }
+  while (y < 0.0) {
+    y += ly;
+    vx += boundary_velocity;
+  }
+  if (y >= ly) {
+    // -tiny + Ly rounded to Ly: the point is y = 0 of this cell, crossing undone.
+    y = 0.0;
+    vx -= boundary_velocity;
+  }
+  return {y, vx};
+}
 
 /// One strip's share of a branch segment.
 struct StripShare {
@@ -66,7 +84,10 @@ class StripGrid {
   double y_centre(int k) const { return (k + 0.5) * w_; }
 
   /// Strip holding height y, for 0 <= y < Ly (clamped to [0, n-1] otherwise).
-  int strip_of(double y) const;
+  int strip_of(double y) const {
+    // Boundaries are k * w exactly as in split_segment().
+    return std::min(n_ - 1, std::max(0, unwrapped_strip(y)));
+  }
 
   /// Split the branch segment of a contact over the strips it crosses (Irving–Kirkwood).
   /// y_i: height of particle i (any real: mapped periodically into [0, Ly)); dy: y component
@@ -141,6 +162,11 @@ struct StripProfile {
 /// it can be used on any Particles (positions outside [0, Ly) allowed).
 void measure_strip_flow(const Particles& p, const LeesEdwardsBox& box, const StripGrid& grid,
                         StripProfile& out);
+/// The first part of measure_strip_flow: particles, mass, mean_vx, mean_vy of `out` (the
+/// mean flow U(y) alone, as the global observables need it); returns the strips' mean
+/// heights (NaN for empty strips).
+std::vector<double> measure_strip_means(const Particles& p, const LeesEdwardsBox& box,
+                                        const StripGrid& grid, StripProfile& out);
 
 /// (U_{k+1} - U_{k-1}) / (2 w) with the Lees–Edwards jump at the ends (SPEC.md section 5).
 std::vector<double> central_difference_shear_rate(const std::vector<double>& mean_vx, double width,
