@@ -62,7 +62,7 @@ namespace {
 // Particle chunks (chunked_sum.hpp holds the length, shared with the analyses).
 constexpr std::int64_t kChunkParticles = static_cast<std::int64_t>(kParticleChunk);
 // Particles per chunk of a streamed step: long enough for the hardware prefetcher's streams
-// (2048 against 512 measured -4 % at N = 16384 and -11 % at N = 1M, bench/RESULTS.md), short
+// (2048 against 512: the same at N = 16384, -11 % at N = 1M, bench/RESULTS.md 4a), short
 // enough that a chunk's records are still in L2 when its particles are reduced, and at most
 // a quarter of a thread's share so that small systems still use every thread.
 std::size_t stream_chunk(std::size_t n, int threads) {
