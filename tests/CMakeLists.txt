@@ -23,3 +23,10 @@ foreach(name test_lammps_reference test_lammps_live test_history_rebuild test_ch
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_SUFFIX ".threads2"
     PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2" RUN_SERIAL TRUE)
 endforeach()
+
+# Wider instructions stay inside the per-ISA kernels and passes in the baseline build
+# (check_isa_confinement.sh says why); a -march=native build uses them everywhere.
+if(NOT DSTMD_NATIVE AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  add_test(NAME IsaConfinement.OnlyPerIsaKernelsUseVexOrEvex
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_isa_confinement.sh $<TARGET_FILE:dstmd>)
+endif()
