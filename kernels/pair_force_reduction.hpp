@@ -19,6 +19,7 @@ struct PairRecordView {
 /// torque[i] -= R_i * tor3, torque[j] -= R_j * tor3.
 inline void reduce_pair_forces(const PairRecordView& r, const double* radius, double* fx,
                                double* fy, double* torque, std::size_t begin, std::size_t end) {
+  static constexpr double kSign[2] = {1.0, -1.0};
   for (std::size_t a = begin; a < end; ++a) {
     double sx = 0.0, sy = 0.0, st = 0.0;
     const double ra = radius[a];
@@ -28,7 +29,7 @@ inline void reduce_pair_forces(const PairRecordView& r, const double* radius, do
     for (std::uint32_t e = r.incident_start[a]; e < r.incident_start[a + 1]; ++e) {
       const std::uint32_t entry = r.incident[e];
       const std::size_t c = entry >> 1;
-      const double sign = 1.0 - 2.0 * static_cast<double>(entry & 1u);
+      const double sign = kSign[entry & 1u];  // two instructions instead of four
       sx += sign * r.force_x[c];
       sy += sign * r.force_y[c];
       st -= ra * r.torque_unit[c];
