@@ -1,7 +1,7 @@
 // Full time steps, paper parameters, phi = 0.81, rate 1e-5, dt 0.05, hooks off.
 // Counter ns_per_particle_step is wall time per particle per step. One iteration is
 // Simulation::run(kStepsPerIteration), the way the driver runs plain steps (each step's
-// last pass fused with the next step's first); BM_SingleStep times step() alone.
+// kernel, reduction and kicks streamed in one pass); BM_SingleStep times step() alone.
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
