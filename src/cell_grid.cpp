@@ -36,7 +36,8 @@ void CellGrid::bin(const double* x, const double* y, std::size_t n, const LeesEd
   wy_ = box.ly() / ny_;
   const std::size_t ncell = static_cast<std::size_t>(nx_) * ny_;
   start_.assign(ncell + 1, 0);
-  std::vector<std::uint32_t> cell(n);
+  std::vector<std::uint32_t>& cell = cell_;  // scratch kept: no fresh pages per rebuild
+  cell.resize(n);
   for (std::size_t p = 0; p < n; ++p) {
     if (!(x[p] >= 0.0 && x[p] < box.lx() && y[p] >= 0.0 && y[p] < box.ly()))
       throw std::logic_error("CellGrid::bin: particle " + std::to_string(p) +
@@ -46,7 +47,8 @@ void CellGrid::bin(const double* x, const double* y, std::size_t n, const LeesEd
   }
   for (std::size_t c = 0; c < ncell; ++c) start_[c + 1] += start_[c];
   order_.assign(n, 0);
-  std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
+  std::vector<std::uint32_t>& fill = fill_;
+  fill.assign(start_.begin(), start_.end() - 1);
   for (std::size_t p = 0; p < n; ++p) order_[fill[cell[p]]++] = static_cast<std::uint32_t>(p);
 }
 

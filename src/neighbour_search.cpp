@@ -101,14 +101,13 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
   // lets a run stream kernel, reduction and integration chunk by chunk (ARCHITECTURE.md).
   auto owner = [](const CandidatePair& cp) { return cp.i < cp.j ? cp.i : cp.j; };
   auto partner = [](const CandidatePair& cp) { return cp.i < cp.j ? cp.j : cp.i; };
-  std::vector<std::uint32_t> group(n + 1, 0);
+  std::vector<std::uint32_t>& group = group_;  // scratch kept between rebuilds
+  group.assign(n + 1, 0);
   for (const CandidatePair& cp : candidates_) ++group[owner(cp) + 1];
   for (std::size_t a = 0; a < n; ++a) group[a + 1] += group[a];
   sorted_.resize(candidates_.size());
-  {
-    std::vector<std::uint32_t> fill(group.begin(), group.end() - 1);
-    for (const CandidatePair& cp : candidates_) sorted_[fill[owner(cp)]++] = cp;
-  }
+  fill_.assign(group.begin(), group.end() - 1);
+  for (const CandidatePair& cp : candidates_) sorted_[fill_[owner(cp)]++] = cp;
   const std::int64_t ni = static_cast<std::int64_t>(n);
 #pragma omp parallel for schedule(static)
   for (std::int64_t a = 0; a < ni; ++a)
@@ -150,7 +149,7 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
       }
     }
   }
-  list.owner_start = std::move(group);
+  list.owner_start.assign(group.begin(), group.end());
 
   list.update_pair_constants(p.mass.data(), p.radius.data());
 
@@ -162,12 +161,10 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
   }
   for (std::size_t a = 0; a < n; ++a) list.incident_start[a + 1] += list.incident_start[a];
   list.incident.assign(2 * list.size(), 0);
-  {
-    std::vector<std::uint32_t> fill(list.incident_start.begin(), list.incident_start.end() - 1);
-    for (std::size_t c = 0; c < list.size(); ++c) {
-      list.incident[fill[list.i[c]]++] = static_cast<std::uint32_t>(c << 1);
-      list.incident[fill[list.j[c]]++] = static_cast<std::uint32_t>((c << 1) | 1u);
-    }
+  fill_.assign(list.incident_start.begin(), list.incident_start.end() - 1);
+  for (std::size_t c = 0; c < list.size(); ++c) {
+    list.incident[fill_[list.i[c]]++] = static_cast<std::uint32_t>(c << 1);
+    list.incident[fill_[list.j[c]]++] = static_cast<std::uint32_t>((c << 1) | 1u);
   }
   auto partner_key = [&](std::uint32_t e) {
     const std::size_t c = e >> 1;
