@@ -101,7 +101,8 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
   // lets a run stream kernel, reduction and integration chunk by chunk (ARCHITECTURE.md).
   auto owner = [](const CandidatePair& cp) { return cp.i < cp.j ? cp.i : cp.j; };
   auto partner = [](const CandidatePair& cp) { return cp.i < cp.j ? cp.j : cp.i; };
-  std::vector<std::uint32_t>& group = group_;  // scratch kept between rebuilds
+  // Counted straight into the list's owner index (merge_source copied the old one).
+  std::vector<std::uint32_t>& group = list.owner_start;
   group.assign(n + 1, 0);
   for (const CandidatePair& cp : candidates_) ++group[owner(cp) + 1];
   for (std::size_t a = 0; a < n; ++a) group[a + 1] += group[a];
@@ -149,7 +150,6 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
       }
     }
   }
-  list.owner_start.assign(group.begin(), group.end());
 
   list.update_pair_constants(p.mass.data(), p.radius.data());
 

@@ -100,7 +100,7 @@ class NeighbourSearch {
   aligned_vector<std::int32_t> old_i_, old_j_;
   aligned_vector<double> old_history_x_, old_history_y_;
   std::vector<std::uint32_t> old_group_;
-  std::vector<std::uint32_t> group_, fill_;  // scratch of the counting sorts
+  std::vector<std::uint32_t> fill_;  // scratch of the counting sorts
 };
 
 /// Wrap every particle into [0, Lx) x [0, Ly): across y the Lees–Edwards image rule

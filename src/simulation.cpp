@@ -39,7 +39,7 @@ void Simulation::maybe_rebuild(std::int64_t geometry_step) {
     const NeighbourSearch::WrapResult w = search_.rebuild(particles_, box_, geometry_step, list_);
     crossings_ += w.crossings;
     list_grouped_ = true;  // rebuild() groups by owner
-    ++list_generation_;
+    schedule_stale_ = true;
     rows_current_ = false;  // wrapped and possibly re-sorted
     wrap_energy_ += w.kinetic_energy_change;
   }
@@ -96,21 +96,26 @@ ParticlePassArgs particle_pass_args(Particles& p, const VerletList& list, double
   return a;
 }
 
+bool Simulation::set_skin_reference(ParticlePassArgs& args, std::int64_t geometry_step) const {
+  const NeighbourSearch::BuildState& build = search_.build_state();
+  const bool reference = build.built && build.x.size() == particles_.size();
+  args.x0 = reference ? build.x.data() : nullptr;
+  args.y0 = reference ? build.y.data() : nullptr;
+  args.gamma = reference ? search_.strain_since_build(box_, geometry_step) : 0.0;
+  return reference;
+}
+
 void Simulation::kick_drift() {
   Particles& p = particles_;
   const std::int64_t n = static_cast<std::int64_t>(p.size());
-  const NeighbourSearch::BuildState& build = search_.build_state();
-  const bool reference = build.built && build.x.size() == p.size();
   const std::int64_t chunks = (n + kChunkParticles - 1) / kChunkParticles;
   std::vector<DisplacementMaxima>& per_chunk = chunk_maxima_;
   kinematic_rows_.resize(kKinematicRow * padded_size(p.size()));
   per_chunk.assign(static_cast<std::size_t>(chunks), DisplacementMaxima{});
   ParticlePassArgs args = particle_pass_args(particles_, list_, kinematic_rows_.data(), settings_);
   args.open = true;
-  args.x0 = reference ? build.x.data() : nullptr;
-  args.y0 = reference ? build.y.data() : nullptr;
   // The displacement is measured for the geometry of the coming force evaluation.
-  args.gamma = reference ? search_.strain_since_build(box_, step_) : 0.0;
+  const bool reference = set_skin_reference(args, step_);
 #pragma omp parallel for schedule(static)
   for (std::int64_t k = 0; k < chunks; ++k) {
     const std::int64_t b = k * kChunkParticles;
@@ -146,7 +151,7 @@ void Simulation::ensure_owner_groups() {
   if (!list_.grouped_by_owner(particles_.size(), particles_.id.data()))
     list_.group_by_owner(particles_.size(), particles_.id.data());
   list_grouped_ = true;
-  ++list_generation_;
+  schedule_stale_ = true;
 }
 
 void Simulation::streamed_step(bool open_next) {
@@ -154,10 +159,9 @@ void Simulation::streamed_step(bool open_next) {
   Particles& p = particles_;
   const std::size_t n = p.size();
   const int threads = omp_get_max_threads();
-  if (schedule_generation_ != list_generation_ || schedule_.threads != threads ||
-      schedule_.particles != n) {
+  if (schedule_stale_ || schedule_.threads != threads || schedule_.particles != n) {
     schedule_ = make_stream_schedule(list_, n, threads, stream_chunk(n, threads), 8);
-    schedule_generation_ = list_generation_;
+    schedule_stale_ = false;
   }
   const StreamSchedule& s = schedule_;
   const std::size_t chunks = s.chunks();
@@ -168,13 +172,9 @@ void Simulation::streamed_step(bool open_next) {
   args.reduce = true;
   args.kick_after_reduce = true;
   args.open = open_next;
-  const NeighbourSearch::BuildState& build = search_.build_state();
-  const bool reference = build.built && build.x.size() == n;
-  args.x0 = reference ? build.x.data() : nullptr;
-  args.y0 = reference ? build.y.data() : nullptr;
   // The opening drift belongs to the next step: its displacement is measured for the
   // geometry of the next force evaluation.
-  args.gamma = reference ? search_.strain_since_build(box_, step_ + 1) : 0.0;
+  const bool reference = set_skin_reference(args, step_ + 1);
   // One slot per chunk, then one per thread for its deferred runs.
   std::vector<DisplacementMaxima>& maxima = chunk_maxima_;
   maxima.assign(chunks + static_cast<std::size_t>(threads), DisplacementMaxima{});

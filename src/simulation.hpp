@@ -144,6 +144,10 @@ class Simulation {
   ParticleView particle_view() const;
   /// First half of a step: opening half kick, drift, skin measurement, kinematic rows.
   void kick_drift();
+  /// Point the pass's skin measurement at the build positions, with the strain since the
+  /// build at `geometry_step`; false (no measurement) if there is no build for these
+  /// particles.
+  bool set_skin_reference(ParticlePassArgs& args, std::int64_t geometry_step) const;
   void reduce(bool kick_after);
   void refresh_kinematic_rows();
   /// One step of run(): rebuild if due, then kernel + reduction + closing kick, and if
@@ -167,10 +171,9 @@ class Simulation {
   aligned_vector<double> kinematic_rows_;
   bool rows_current_ = false;  ///< rows match the arrays; cleared after every evaluation
   std::vector<ContactSampleBuffer> samples_;  ///< one per kernel chunk, at sampling steps
-  bool list_grouped_ = true;          ///< list_ known to be grouped by owner
-  std::uint64_t list_generation_ = 0;  ///< changes whenever list_ may have changed
-  std::uint64_t schedule_generation_ = ~std::uint64_t{0};
-  StreamSchedule schedule_;            ///< made for list generation schedule_generation_
+  bool list_grouped_ = true;    ///< list_ known to be grouped by owner
+  bool schedule_stale_ = true;   ///< list_ changed since schedule_ was made
+  StreamSchedule schedule_;      ///< of list_, for schedule_.threads threads
   std::int64_t step_ = 0;
   std::int64_t crossings_ = 0;
   double wrap_energy_ = 0.0;
