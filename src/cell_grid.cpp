@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "aligned_vector.hpp"
 #include "shift_table.hpp"
 
 namespace dstmd {
@@ -70,7 +71,7 @@ void CellGrid::candidate_pairs(const double* x, const double* y, const double* r
   std::size_t total = 0;
   for (const auto& part : block_pairs_) total += part.size();
   out.clear();
-  out.reserve(total);
+  reserve_with_headroom(out, total);
   for (const auto& part : block_pairs_) out.insert(out.end(), part.begin(), part.end());
 }
 

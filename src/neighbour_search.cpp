@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "shift_table.hpp"
+#include "small_sort.hpp"
 
 namespace dstmd {
 
@@ -106,13 +107,14 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
   group.assign(n + 1, 0);
   for (const CandidatePair& cp : candidates_) ++group[owner(cp) + 1];
   for (std::size_t a = 0; a < n; ++a) group[a + 1] += group[a];
+  reserve_with_headroom(sorted_, candidates_.size());
   sorted_.resize(candidates_.size());
   fill_.assign(group.begin(), group.end() - 1);
   for (const CandidatePair& cp : candidates_) sorted_[fill_[owner(cp)]++] = cp;
   const std::int64_t ni = static_cast<std::int64_t>(n);
 #pragma omp parallel for schedule(static)
   for (std::int64_t a = 0; a < ni; ++a)
-    std::sort(sorted_.begin() + group[a], sorted_.begin() + group[a + 1],
+    small_sort(sorted_.begin() + group[a], sorted_.begin() + group[a + 1],
               [&](const CandidatePair& u, const CandidatePair& v) {
                 return std::pair(p.id[partner(u)], u.shift) < std::pair(p.id[partner(v)], v.shift);
               });
@@ -160,6 +162,7 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
     ++list.incident_start[list.j[c] + 1];
   }
   for (std::size_t a = 0; a < n; ++a) list.incident_start[a + 1] += list.incident_start[a];
+  reserve_with_headroom(list.incident, 2 * list.size());
   list.incident.assign(2 * list.size(), 0);
   fill_.assign(list.incident_start.begin(), list.incident_start.end() - 1);
   for (std::size_t c = 0; c < list.size(); ++c) {
@@ -173,7 +176,7 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
   };
 #pragma omp parallel for schedule(static)
   for (std::int64_t a = 0; a < ni; ++a)
-    std::sort(list.incident.begin() + list.incident_start[a],
+    small_sort(list.incident.begin() + list.incident_start[a],
               list.incident.begin() + list.incident_start[a + 1],
               [&](std::uint32_t e1, std::uint32_t e2) { return partner_key(e1) < partner_key(e2); });
 

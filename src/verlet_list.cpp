@@ -9,12 +9,17 @@ namespace dstmd {
 void VerletList::resize(std::size_t n) {
   n_ = n;
   const std::size_t np = padded_size(n);
+  reserve_with_headroom(i, np);
+  reserve_with_headroom(j, np);
+  reserve_with_headroom(shift, np);
   i.assign(np, 0);
   j.assign(np, 0);
   shift.assign(np, 0);
   for (auto* a : {&history_x, &history_y, &force_x, &force_y, &torque_unit, &effective_mass,
-                  &radius_i, &radius_j})
+                  &radius_i, &radius_j}) {
+    reserve_with_headroom(*a, np);
     a->assign(np, 0.0);
+  }
 }
 
 void VerletList::update_pair_constants(const double* mass, const double* radius) {

@@ -2,13 +2,18 @@
 // criterion under shear (SPEC.md section 3).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <set>
 #include <tuple>
+#include <utility>
+#include <vector>
 
 #include "cell_grid.hpp"
 #include "neighbour_search.hpp"
 #include "shift_table.hpp"
+#include "small_sort.hpp"
 #include "test_support.hpp"
 
 namespace dstmd {
@@ -156,6 +161,36 @@ TEST(RebuildCriterion, RandomNonAffineMotionUnderShearNeverMissesAContact) {
   }
   EXPECT_GE(rebuilds, 3);  // the list was rebuilt several times, not every step
   EXPECT_LT(rebuilds, 100);
+}
+
+// The rebuild's per-group sort: agrees with a stable sort on random ranges with repeated
+// keys (stability matters only for equal keys, which the list never holds, but the test
+// pins it down), including the empty and one-element ranges.
+TEST(SmallSort, AgreesWithStableSortIncludingTies) {
+  std::mt19937 rng(5);
+  for (std::size_t n = 0; n < 40; ++n) {
+    std::vector<std::pair<int, int>> v(n);
+    for (std::size_t k = 0; k < n; ++k) v[k] = {static_cast<int>(rng() % 7), static_cast<int>(k)};
+    auto expected = v;
+    auto by_key = [](const auto& a, const auto& b) { return a.first < b.first; };
+    std::stable_sort(expected.begin(), expected.end(), by_key);
+    small_sort(v.begin(), v.end(), by_key);
+    EXPECT_EQ(v, expected) << "n = " << n;
+  }
+}
+
+// A list that grows by a few pairs keeps its storage: the capacity headroom means a
+// fluctuating pair count does not reallocate at every new maximum.
+TEST(VerletListStorage, SmallGrowthDoesNotReallocate) {
+  VerletList list;
+  list.resize(100000);
+  const double* history = list.history_x.data();
+  const std::int32_t* i = list.i.data();
+  list.resize(100000 + 1000);
+  EXPECT_EQ(list.history_x.data(), history);
+  EXPECT_EQ(list.i.data(), i);
+  EXPECT_EQ(list.size(), 101000u);
+  EXPECT_EQ(list.history_x[100999], 0.0);
 }
 
 }  // namespace

@@ -1,0 +1,26 @@
+// Sorting of the many tiny ranges of a list rebuild (owner groups hold ~2.3 pairs, incident
+// lists ~4.7 entries on average).
+#pragma once
+
+#include <utility>
+
+namespace dstmd {
+
+/// Insertion sort of [first, last) by `less`: stable, no allocation, no library call per
+/// element. std::sort's insertion step moves elements with memmove, one call per shift,
+/// which cost more than the comparisons on these ranges (bench/RESULTS.md section 4a).
+template <class It, class Less>
+void small_sort(It first, It last, Less less) {
+  if (first == last) return;
+  for (It k = first + 1; k != last; ++k) {
+    auto value = std::move(*k);
+    It hole = k;
+    while (hole != first && less(value, *(hole - 1))) {
+      *hole = std::move(*(hole - 1));
+      --hole;
+    }
+    *hole = std::move(value);
+  }
+}
+
+}  // namespace dstmd
