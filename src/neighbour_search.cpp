@@ -47,8 +47,11 @@ NeighbourSearch::WrapResult wrap_into_primary_cell(Particles& p, const LeesEdwar
 NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdwardsBox& box,
                                       std::int64_t geometry_step, VerletList& list) {
   const std::size_t n = p.size();
-  state_.max_radius = 0.0;
-  for (std::size_t a = 0; a < n; ++a) state_.max_radius = std::max(state_.max_radius, p.radius[a]);
+  const std::int64_t ni = static_cast<std::int64_t>(n);
+  double max_radius = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : max_radius)
+  for (std::int64_t a = 0; a < ni; ++a) max_radius = std::max(max_radius, p.radius[a]);
+  state_.max_radius = max_radius;
   const double max_cutoff = 2.0 * state_.max_radius + settings_.skin;
   const bool use_grid = CellGrid::fits(box, max_cutoff);
   const bool resort = use_grid && settings_.sort_every > 0 && state_.builds % settings_.sort_every == 0;
@@ -90,7 +93,10 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
   // Canonical orientation, i the smaller id: the pair's arithmetic then does not depend on
   // which cell found it, so the force records are bitwise independent of rebuild times and
   // particle order.
-  for (CandidatePair& cp : candidates_) {
+  const std::int64_t ncand = static_cast<std::int64_t>(candidates_.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t q = 0; q < ncand; ++q) {
+    CandidatePair& cp = candidates_[q];
     if (p.id[cp.i] > p.id[cp.j]) {
       std::swap(cp.i, cp.j);
       cp.shift = shift_index(-shift_kx(cp.shift), -shift_ky(cp.shift));
@@ -111,7 +117,6 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
   sorted_.resize(candidates_.size());
   fill_.assign(group.begin(), group.end() - 1);
   for (const CandidatePair& cp : candidates_) sorted_[fill_[owner(cp)]++] = cp;
-  const std::int64_t ni = static_cast<std::int64_t>(n);
 #pragma omp parallel for schedule(static)
   for (std::int64_t a = 0; a < ni; ++a)
     small_sort(sorted_.begin() + group[a], sorted_.begin() + group[a + 1],
@@ -155,30 +160,35 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
 
   list.update_pair_constants(p.mass.data(), p.radius.data());
 
-  // 5. Incident pairs per particle, ordered by partner id (then shift).
+  // 5. Incident pairs per particle, ordered by partner id (then shift). The keys are
+  // looked up once per entry while filling, so the per-particle sorts compare in registers.
   list.incident_start.assign(n + 1, 0);
   for (std::size_t c = 0; c < list.size(); ++c) {
     ++list.incident_start[list.i[c] + 1];
     ++list.incident_start[list.j[c] + 1];
   }
   for (std::size_t a = 0; a < n; ++a) list.incident_start[a + 1] += list.incident_start[a];
-  reserve_with_headroom(list.incident, 2 * list.size());
-  list.incident.assign(2 * list.size(), 0);
+  reserve_with_headroom(incident_items_, 2 * list.size());
+  incident_items_.resize(2 * list.size());
   fill_.assign(list.incident_start.begin(), list.incident_start.end() - 1);
   for (std::size_t c = 0; c < list.size(); ++c) {
-    list.incident[fill_[list.i[c]]++] = static_cast<std::uint32_t>(c << 1);
-    list.incident[fill_[list.j[c]]++] = static_cast<std::uint32_t>((c << 1) | 1u);
+    const std::int32_t i = list.i[c], j = list.j[c];
+    const std::uint8_t k = list.shift[c];
+    incident_items_[fill_[i]++] = {p.id[j], static_cast<std::uint32_t>(c << 1), k};
+    incident_items_[fill_[j]++] = {p.id[i], static_cast<std::uint32_t>((c << 1) | 1u), k};
   }
-  auto partner_key = [&](std::uint32_t e) {
-    const std::size_t c = e >> 1;
-    const std::int32_t partner = (e & 1u) ? list.i[c] : list.j[c];
-    return std::pair<std::int64_t, int>(p.id[partner], list.shift[c]);
-  };
+  reserve_with_headroom(list.incident, 2 * list.size());
+  list.incident.resize(2 * list.size());
 #pragma omp parallel for schedule(static)
-  for (std::int64_t a = 0; a < ni; ++a)
-    small_sort(list.incident.begin() + list.incident_start[a],
-              list.incident.begin() + list.incident_start[a + 1],
-              [&](std::uint32_t e1, std::uint32_t e2) { return partner_key(e1) < partner_key(e2); });
+  for (std::int64_t a = 0; a < ni; ++a) {
+    const auto first = incident_items_.begin() + list.incident_start[a];
+    const auto last = incident_items_.begin() + list.incident_start[a + 1];
+    small_sort(first, last, [](const IncidentItem& u, const IncidentItem& v) {
+      return u.partner_id < v.partner_id || (u.partner_id == v.partner_id && u.shift < v.shift);
+    });
+    for (std::uint32_t e = list.incident_start[a]; e < list.incident_start[a + 1]; ++e)
+      list.incident[e] = incident_items_[e].entry;
+  }
 
   // 6. Reference state for the skin criterion.
   state_.x.assign(p.x.begin(), p.x.begin() + static_cast<std::ptrdiff_t>(n));

@@ -101,6 +101,13 @@ class NeighbourSearch {
   aligned_vector<double> old_history_x_, old_history_y_;
   std::vector<std::uint32_t> old_group_;
   std::vector<std::uint32_t> fill_;  // scratch of the counting sorts
+  /// An incident entry with its sort key looked up once (partner id, shift).
+  struct IncidentItem {
+    std::int64_t partner_id;
+    std::uint32_t entry;
+    std::uint8_t shift;
+  };
+  std::vector<IncidentItem> incident_items_;
 };
 
 /// Wrap every particle into [0, Lx) x [0, Ly): across y the Lees–Edwards image rule

@@ -26,7 +26,9 @@ void VerletList::update_pair_constants(const double* mass, const double* radius)
   effective_mass.assign(padded_size(n_), 1.0);
   radius_i.assign(padded_size(n_), 0.0);
   radius_j.assign(padded_size(n_), 0.0);
-  for (std::size_t c = 0; c < n_; ++c) {
+  const std::int64_t np = static_cast<std::int64_t>(n_);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t c = 0; c < np; ++c) {
     const double mi = mass[i[c]], mj = mass[j[c]];
     effective_mass[c] = mi * mj / (mi + mj);
     radius_i[c] = radius[i[c]];
@@ -42,20 +44,31 @@ std::int32_t partner_of(std::int32_t i, std::int32_t j) { return i < j ? j : i; 
 bool VerletList::grouped_by_owner(std::size_t n, const std::int64_t* id) const {
   if (owner_start.size() != n + 1 || owner_start.front() != 0 || owner_start.back() != n_)
     return false;
-  for (std::size_t a = 0; a < n; ++a) {
-    if (owner_start[a] > owner_start[a + 1]) return false;
+  // Checked at every merge rebuild, so over the threads (no early exit: a list that fails
+  // is the rare case).
+  const std::int64_t ni = static_cast<std::int64_t>(n);
+  bool ok = true;
+#pragma omp parallel for schedule(static) reduction(&& : ok)
+  for (std::int64_t a = 0; a < ni; ++a) {
+    if (owner_start[a] > owner_start[a + 1]) {
+      ok = false;
+      continue;
+    }
     for (std::size_t c = owner_start[a]; c < owner_start[a + 1]; ++c) {
       if (i[c] < 0 || j[c] < 0 || static_cast<std::size_t>(i[c]) >= n ||
-          static_cast<std::size_t>(j[c]) >= n ||
-          static_cast<std::size_t>(owner_of(i[c], j[c])) != a)
-        return false;
+          static_cast<std::size_t>(j[c]) >= n || owner_of(i[c], j[c]) != a) {
+        ok = false;
+        break;
+      }
       if (c > owner_start[a] &&
           std::pair(id[partner_of(i[c - 1], j[c - 1])], shift[c - 1]) >
-              std::pair(id[partner_of(i[c], j[c])], shift[c]))
-        return false;
+              std::pair(id[partner_of(i[c], j[c])], shift[c])) {
+        ok = false;
+        break;
+      }
     }
   }
-  return true;
+  return ok;
 }
 
 void VerletList::group_by_owner(std::size_t n, const std::int64_t* id) {
