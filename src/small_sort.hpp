@@ -2,15 +2,22 @@
 // lists ~4.7 entries on average).
 #pragma once
 
+#include <algorithm>
 #include <utility>
 
 namespace dstmd {
 
-/// Insertion sort of [first, last) by `less`: stable, no allocation, no library call per
-/// element. std::sort's insertion step moves elements with memmove, one call per shift,
-/// which cost more than the comparisons on these ranges (bench/RESULTS.md section 4a).
+/// Stable sort of [first, last) by `less`. Up to 32 elements an insertion sort (no
+/// allocation, no library call per element: std::sort's insertion step moves elements with
+/// memmove, one call per shift, which cost more than the comparisons on these ranges,
+/// bench/RESULTS.md section 4a); longer ranges (a large disc among small ones) go to
+/// std::stable_sort, so the cost never grows quadratically.
 template <class It, class Less>
 void small_sort(It first, It last, Less less) {
+  if (last - first > 32) {
+    std::stable_sort(first, last, less);
+    return;
+  }
   if (first == last) return;
   for (It k = first + 1; k != last; ++k) {
     auto value = std::move(*k);

@@ -165,10 +165,11 @@ TEST(RebuildCriterion, RandomNonAffineMotionUnderShearNeverMissesAContact) {
 
 // The rebuild's per-group sort: agrees with a stable sort on random ranges with repeated
 // keys (stability matters only for equal keys, which the list never holds, but the test
-// pins it down), including the empty and one-element ranges.
+// pins it down), including the empty and one-element ranges and the long ranges that go
+// to the library sort.
 TEST(SmallSort, AgreesWithStableSortIncludingTies) {
   std::mt19937 rng(5);
-  for (std::size_t n = 0; n < 40; ++n) {
+  for (std::size_t n = 0; n < 80; ++n) {
     std::vector<std::pair<int, int>> v(n);
     for (std::size_t k = 0; k < n; ++k) v[k] = {static_cast<int>(rng() % 7), static_cast<int>(k)};
     auto expected = v;
