@@ -8,6 +8,7 @@
 #   bash bench/lammps_side_by_side.sh [PAIRS=3] [STEPS=20000] [N=16384]
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source bench/median.sh
 PAIRS=${1:-3}
 STEPS=${2:-20000}
 N=${3:-16384}
@@ -89,7 +90,6 @@ for k in $(seq 1 "$PAIRS"); do
   echo "pair $k: LAMMPS ${lammps_ns[-1]} ns/particle-step, dstmd ${dstmd_ns[-1]} ns/particle-step"
 done
 
-median() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END {print (NR%2) ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2}'; }
 ratios=()
 for k in $(seq 0 $((PAIRS - 1))); do
   ratios+=("$(awk -v a="${lammps_ns[$k]}" -v b="${dstmd_ns[$k]}" 'BEGIN {printf "%.2f", a / b}')")

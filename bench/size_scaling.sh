@@ -8,6 +8,7 @@
 #   bash bench/size_scaling.sh [ROUNDS=3] [THREADS=2]
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source bench/median.sh
 ROUNDS=${1:-3}
 THREADS=${2:-2}
 BENCH=$PWD/build/bench/bench_step
@@ -22,7 +23,6 @@ ns_of() {
     for (i = 2; i <= NF; ++i) if ($i ~ /^ns_per_particle_step=/) {
       v = $i; sub(/^ns_per_particle_step=/, "", v); sub(/s$/, "", v); print v; exit } }'
 }
-median() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END {print (NR%2) ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2}'; }
 
 LOG=$(mktemp "${TMPDIR:-/tmp}/dstmd-size-scaling.XXXXXX")
 trap 'rm -f "$LOG"' EXIT

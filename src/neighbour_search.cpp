@@ -106,8 +106,8 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
   // in (partner id, shift) order. Every pair of particle a then sits in the group of a
   // particle <= a: once the kernel has passed a's group, a's forces are complete, which
   // lets a run stream kernel, reduction and integration chunk by chunk (ARCHITECTURE.md).
-  auto owner = [](const CandidatePair& cp) { return cp.i < cp.j ? cp.i : cp.j; };
-  auto partner = [](const CandidatePair& cp) { return cp.i < cp.j ? cp.j : cp.i; };
+  auto owner = [](const CandidatePair& cp) { return owner_of(cp.i, cp.j); };
+  auto partner = [](const CandidatePair& cp) { return partner_of(cp.i, cp.j); };
   // Counted straight into the list's owner index (merge_source copied the old one).
   std::vector<std::uint32_t>& group = list.owner_start;
   group.assign(n + 1, 0);
@@ -146,9 +146,9 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
     for (std::int64_t a = 0; a < ni; ++a) {
       std::uint32_t o = old_group_[a];
       const std::uint32_t o_end = old_group_[a + 1];
-      auto old_partner = [&](std::uint32_t q) { return old_i_[q] == a ? old_j_[q] : old_i_[q]; };
+      auto old_partner = [&](std::uint32_t q) { return partner_of(old_i_[q], old_j_[q]); };
       for (std::uint32_t c = group[a]; c < group[a + 1]; ++c) {
-        const std::int32_t b = list.i[c] == a ? list.j[c] : list.i[c];
+        const std::int32_t b = partner_of(list.i[c], list.j[c]);
         while (o < o_end && p.id[old_partner(o)] < p.id[b]) ++o;
         if (o < o_end && old_partner(o) == b) {
           list.history_x[c] = old_history_x_[o];

@@ -36,11 +36,6 @@ void VerletList::update_pair_constants(const double* mass, const double* radius)
   }
 }
 
-namespace {
-std::int32_t owner_of(std::int32_t i, std::int32_t j) { return i < j ? i : j; }
-std::int32_t partner_of(std::int32_t i, std::int32_t j) { return i < j ? j : i; }
-}  // namespace
-
 bool VerletList::grouped_by_owner(std::size_t n, const std::int64_t* id) const {
   if (owner_start.size() != n + 1 || owner_start.front() != 0 || owner_start.back() != n_)
     return false;

@@ -12,6 +12,10 @@
 
 namespace dstmd {
 
+/// The owner of pair (i, j), the endpoint of smaller index, and its partner, the other one.
+inline std::int32_t owner_of(std::int32_t i, std::int32_t j) { return i < j ? i : j; }
+inline std::int32_t partner_of(std::int32_t i, std::int32_t j) { return i < j ? j : i; }
+
 struct VerletList {
   // Pair c couples particle i[c] with the image shift[c] of particle j[c].
   aligned_vector<std::int32_t> i, j;
