@@ -28,6 +28,7 @@ list(FILTER DSTMD_LIB_SOURCES EXCLUDE REGEX ".*/src/main\\.cpp$")
 # is made at run time (kernels/contact_kernel_dispatch.cpp).
 set(DSTMD_KERNEL_SOURCES
   kernels/contact_kernel_dispatch.cpp
+  kernels/contact_observables.cpp
   kernels/contact_kernel_reference.cpp
   kernels/contact_kernel_sse2.cpp
   kernels/contact_kernel_avx2.cpp

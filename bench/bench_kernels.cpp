@@ -119,7 +119,7 @@ void BM_ContactKernel(benchmark::State& state, KernelIsa isa, bool rows) {
   VerletList list = s.list;
   const PairView pairs = list.view();
   const ParticleView particles = s.view(rows);
-  const ContactKernelFn kernel = select_contact_kernel(isa, true, false);
+  const ContactKernelFn kernel = select_contact_kernel(isa, true, Recording::none);
   const std::size_t n = list.size();
   for (auto _ : state) {
     state.PauseTiming();
@@ -202,7 +202,7 @@ void BM_HistoryMigration(benchmark::State& state) {
 void BM_ReducePairForces(benchmark::State& state) {
   const Scene& s = scene();
   VerletList list = s.list;
-  select_contact_kernel(KernelIsa::reference, true, false)(
+  select_contact_kernel(KernelIsa::reference, true, Recording::none)(
       s.view(), list.view(), 0, list.size(), s.shifts, s.settings.law, s.settings.dt, nullptr);
   Particles p = s.particles;
   const PairRecordView records = list.record_view();

@@ -1,12 +1,12 @@
 // Run-time choice of the contact kernel: one function pointer per (instruction set,
-// history update, sample recording), chosen in exactly one place (select_contact_kernel).
+// history update, recording), chosen in exactly one place (select_contact_kernel).
 #pragma once
 
 #include <cstddef>
 #include <string>
 
 #include "contact_kernel_scalar.hpp"
-#include "contact_sample_buffer.hpp"
+#include "kernel_recording.hpp"
 
 namespace dstmd {
 
@@ -17,7 +17,7 @@ enum class KernelIsa { automatic, reference, sse2, avx2, avx512 };
 
 using ContactKernelFn = void (*)(const ParticleView&, const PairView&, std::size_t begin,
                                  std::size_t end, const ShiftTable&, const ContactLaw&,
-                                 double dt, ContactSampleBuffer* samples);
+                                 double dt, KernelRecording* recording);
 
 /// Best instruction set this CPU runs (AVX-512F+DQ, else AVX2+FMA, else SSE2).
 KernelIsa best_available_isa();
@@ -31,27 +31,25 @@ const char* isa_name(KernelIsa isa);
 /// Parse "auto", "reference", "sse2", "avx2", "avx512"; throws std::invalid_argument.
 KernelIsa parse_isa(const std::string& name);
 
-ContactKernelFn select_contact_kernel(KernelIsa isa, bool update_history, bool record);
+ContactKernelFn select_contact_kernel(KernelIsa isa, bool update_history, Recording recording);
 
 // Per-architecture entry points (defined in kernels/contact_kernel_<isa>.cpp).
-#define DSTMD_DECLARE_CONTACT_KERNELS(isa)                                                    \
-  void contact_kernel_##isa##_update(const ParticleView&, const PairView&, std::size_t,      \
-                                     std::size_t, const ShiftTable&, const ContactLaw&,      \
-                                     double, ContactSampleBuffer*);                          \
-  void contact_kernel_##isa##_setup(const ParticleView&, const PairView&, std::size_t,       \
-                                    std::size_t, const ShiftTable&, const ContactLaw&,       \
-                                    double, ContactSampleBuffer*);                           \
-  void contact_kernel_##isa##_update_record(const ParticleView&, const PairView&,            \
-                                            std::size_t, std::size_t, const ShiftTable&,     \
-                                            const ContactLaw&, double,                       \
-                                            ContactSampleBuffer*);                           \
-  void contact_kernel_##isa##_setup_record(const ParticleView&, const PairView&,             \
-                                           std::size_t, std::size_t, const ShiftTable&,      \
-                                           const ContactLaw&, double, ContactSampleBuffer*);
+#define DSTMD_DECLARE_CONTACT_KERNEL(isa, suffix)                                        \
+  void contact_kernel_##isa##_##suffix(const ParticleView&, const PairView&, std::size_t, \
+                                       std::size_t, const ShiftTable&, const ContactLaw&, \
+                                       double, KernelRecording*);
+#define DSTMD_DECLARE_CONTACT_KERNELS(isa)          \
+  DSTMD_DECLARE_CONTACT_KERNEL(isa, update)         \
+  DSTMD_DECLARE_CONTACT_KERNEL(isa, setup)          \
+  DSTMD_DECLARE_CONTACT_KERNEL(isa, update_record)  \
+  DSTMD_DECLARE_CONTACT_KERNEL(isa, setup_record)   \
+  DSTMD_DECLARE_CONTACT_KERNEL(isa, update_observe) \
+  DSTMD_DECLARE_CONTACT_KERNEL(isa, setup_observe)
 DSTMD_DECLARE_CONTACT_KERNELS(reference)
 DSTMD_DECLARE_CONTACT_KERNELS(sse2)
 DSTMD_DECLARE_CONTACT_KERNELS(avx2)
 DSTMD_DECLARE_CONTACT_KERNELS(avx512)
+#undef DSTMD_DECLARE_CONTACT_KERNEL
 #undef DSTMD_DECLARE_CONTACT_KERNELS
 
 }  // namespace dstmd

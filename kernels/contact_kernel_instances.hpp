@@ -1,24 +1,18 @@
-// Defines the four entry points of one architecture (included once per kernels/*.cpp).
+// Defines the six entry points of one architecture (included once per kernels/*.cpp):
+// history update or setup evaluation, times the three Recording modes.
 #pragma once
 
-#define DSTMD_DEFINE_CONTACT_KERNELS(isa, Arch)                                                \
-  void contact_kernel_##isa##_update(const ParticleView& p, const PairView& q, std::size_t b, \
-                                     std::size_t e, const ShiftTable& s, const ContactLaw& l, \
-                                     double dt, ContactSampleBuffer* out) {                   \
-    contact_forces_simd<Arch, true, false>(p, q, b, e, s, l, dt, out);                        \
-  }                                                                                           \
-  void contact_kernel_##isa##_setup(const ParticleView& p, const PairView& q, std::size_t b,  \
-                                    std::size_t e, const ShiftTable& s, const ContactLaw& l,  \
-                                    double dt, ContactSampleBuffer* out) {                    \
-    contact_forces_simd<Arch, false, false>(p, q, b, e, s, l, dt, out);                       \
-  }                                                                                           \
-  void contact_kernel_##isa##_update_record(                                                  \
-      const ParticleView& p, const PairView& q, std::size_t b, std::size_t e,                 \
-      const ShiftTable& s, const ContactLaw& l, double dt, ContactSampleBuffer* out) {        \
-    contact_forces_simd<Arch, true, true>(p, q, b, e, s, l, dt, out);                         \
-  }                                                                                           \
-  void contact_kernel_##isa##_setup_record(                                                   \
-      const ParticleView& p, const PairView& q, std::size_t b, std::size_t e,                 \
-      const ShiftTable& s, const ContactLaw& l, double dt, ContactSampleBuffer* out) {        \
-    contact_forces_simd<Arch, false, true>(p, q, b, e, s, l, dt, out);                        \
+#define DSTMD_DEFINE_CONTACT_KERNEL(isa, Arch, suffix, update, recording)                     \
+  void contact_kernel_##isa##_##suffix(const ParticleView& p, const PairView& q, std::size_t b, \
+                                       std::size_t e, const ShiftTable& s, const ContactLaw& l, \
+                                       double dt, KernelRecording* out) {                      \
+    contact_forces_simd<Arch, update, recording>(p, q, b, e, s, l, dt, out);                    \
   }
+
+#define DSTMD_DEFINE_CONTACT_KERNELS(isa, Arch)                                           \
+  DSTMD_DEFINE_CONTACT_KERNEL(isa, Arch, update, true, Recording::none)                   \
+  DSTMD_DEFINE_CONTACT_KERNEL(isa, Arch, setup, false, Recording::none)                   \
+  DSTMD_DEFINE_CONTACT_KERNEL(isa, Arch, update_record, true, Recording::samples)         \
+  DSTMD_DEFINE_CONTACT_KERNEL(isa, Arch, setup_record, false, Recording::samples)         \
+  DSTMD_DEFINE_CONTACT_KERNEL(isa, Arch, update_observe, true, Recording::observations)   \
+  DSTMD_DEFINE_CONTACT_KERNEL(isa, Arch, setup_observe, false, Recording::observations)

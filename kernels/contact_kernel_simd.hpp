@@ -18,8 +18,9 @@
 #include <xsimd/xsimd.hpp>
 
 #include "contact_kernel_scalar.hpp"
-#include "contact_sample_buffer.hpp"
+#include "kernel_recording.hpp"
 #include "kinematic_rows.hpp"
+#include "observation_lanes.hpp"
 
 namespace dstmd {
 
@@ -222,15 +223,23 @@ inline void store_lanes(const B& v, double* out, std::size_t valid) {
   }
 }
 
-template <class A, bool UpdateHistory, bool Record>
+template <class A, bool UpdateHistory, Recording R>
 void contact_forces_simd(const ParticleView& p, const PairView& pairs, std::size_t begin,
                          std::size_t end, const ShiftTable& shifts, const ContactLaw& law,
-                         double dt, ContactSampleBuffer* samples) {
+                         double dt, KernelRecording* recording) {
   using B = xsimd::batch<double, A>;
   constexpr std::size_t W = B::size;
+  constexpr bool Record = R == Recording::samples;
+  constexpr bool Observe = R == Recording::observations;
   const B kn(law.kn), kt(law.kt), inv_kt(1.0 / law.kt), gamman(law.gamma_n);
   const B gammat(law.effective_gamma_t()), xmu(law.mu), vdt(dt), zero(0.0), one(1.0);
+  const B half_kn(0.5 * law.kn), half_kt(0.5 * law.kt);
   const bool weighted = law.mass_weighted_damping;
+  ContactSampleBuffer* samples = Record ? recording->samples : nullptr;
+  ObservationLanes<A> observed;
+  PowerRecords dummy_records;  // never written: Observe is false when it is used
+  PowerRecordCursor power_records(Observe ? *recording->observations.records : dummy_records);
+  const std::size_t first_record = power_records.size;
 
   // begin is a multiple of W (callers split work in chunks of 512 pairs); the last batch
   // is masked: its lanes past `end` compute on index 0 and are never stored.
@@ -269,6 +278,12 @@ void contact_forces_simd(const ParticleView& p, const PairView& pairs, std::size
     const B hx_old = B::load_aligned(pairs.history_x + c);
     const B hy_old = B::load_aligned(pairs.history_y + c);
     if (xsimd::none(touch)) {
+      if constexpr (Observe) {
+        // Pairs that separated: the history they carried is discarded (zero for the others).
+        const auto in_range = lanes < B(static_cast<double>(valid));
+        ObservationLanes<A>::add(observed.discarded, in_range,
+                                 half_kt * xsimd::fma(hx_old, hx_old, hy_old * hy_old));
+      }
       if constexpr (Record) {
         LaneValues<W> v{};
         hx_old.store_aligned(v.xi_old_x);
@@ -366,6 +381,38 @@ void contact_forces_simd(const ParticleView& p, const PairView& pairs, std::size
       xsimd::select(sliding, one, zero).store_aligned(v.sliding);
       record_lanes(pairs, c, valid, v, law, samples);
     }
+    if constexpr (Observe) {
+      using Obs = ObservationLanes<A>;
+      const B fnx = delx * ccel, fny = dely * ccel;
+      Obs::add(observed.sn_xx, touch, delx * fnx);
+      Obs::add(observed.sn_xy, touch, delx * fny);
+      Obs::add(observed.sn_yx, touch, dely * fnx);
+      Obs::add(observed.sn_yy, touch, dely * fny);
+      Obs::add(observed.st_xx, touch, delx * fs1);
+      Obs::add(observed.st_xy, touch, delx * fs2);
+      Obs::add(observed.st_yx, touch, dely * fs1);
+      Obs::add(observed.st_yy, touch, dely * fs2);
+      Obs::add(observed.injected, touch, svx * (fnx + fs1));
+      const B overlap = radsum - r;
+      Obs::add(observed.elastic_normal, touch, half_kn * overlap * overlap);
+      const B xi2 = xsimd::fma(s1, s1, s2 * s2);
+      const B xi2_old = xsimd::fma(hx_old, hx_old, hy_old * hy_old);
+      Obs::add(observed.elastic_tangential, touch, half_kt * xi2);
+      Obs::add(observed.spring_change, touch, half_kt * (xi2 - xi2_old));
+      auto separated = !touch;
+      if (valid < W) separated = separated && (lanes < B(static_cast<double>(valid)));
+      Obs::add(observed.discarded, separated, half_kt * xi2_old);
+      const PowerLanes<A> power{delx * rinv,    dely * rinv, meff * gamman * (vnnr * rinv),
+                                fs1,            fs2,         -(damp_t * vtr1),
+                                -(damp_t * vtr2)};
+      PowerRecordAppend<A>::append(power_records, touch, c, power);
+    }
+  }
+  if constexpr (Observe) {
+    observed.finish(*recording->observations.sums);
+    recording->observations.sums->contacts +=
+        static_cast<std::int64_t>(power_records.size - first_record);
+    power_records.close(*recording->observations.records);
   }
 }
 

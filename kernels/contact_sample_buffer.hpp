@@ -4,8 +4,6 @@
 #pragma once
 
 #include <cstddef>
-#include <type_traits>
-#include <utility>
 #include <vector>
 
 #include "contact_law.hpp"
@@ -27,29 +25,7 @@ struct ContactSampleBuffer {
     for (const ContactSample& s : contacts) hook.contact(s);
     for (const SeparationSample& s : separations) hook.separation(s);
   }
-  /// The same into the part of chunk `chunk` of a hook that takes chunks (below).
-  template <class Hook>
-  void replay_chunk(Hook& hook, std::size_t chunk) const {
-    for (const ContactSample& s : contacts) hook.contact(chunk, s);
-    for (const SeparationSample& s : separations) hook.separation(chunk, s);
-  }
 };
-
-/// A hook "takes chunks" when it can accumulate the samples of independent chunks of the
-/// pair list concurrently, each into its own part, and merge the parts afterwards in
-/// chunk order (so its result is the same for any thread count). It provides, besides the
-/// serial contact(s) / separation(s):
-///   void begin_chunks(std::size_t chunks);                      // serial, before
-///   void contact(std::size_t chunk, const ContactSample&);      // concurrent across chunks
-///   void separation(std::size_t chunk, const SeparationSample&);
-///   void end_chunks();                                           // serial, after
-/// The Simulation then replays each chunk on the thread that recorded it, while its
-/// samples are in cache, instead of replaying all chunks serially.
-template <class Hook, class = void>
-struct takes_chunks : std::false_type {};
-template <class Hook>
-struct takes_chunks<Hook, std::void_t<decltype(std::declval<Hook&>().begin_chunks(std::size_t{}))>>
-    : std::true_type {};
 
 /// Lane values of one batch, stored so that touching lanes can become ContactSamples.
 template <std::size_t W>

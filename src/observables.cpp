@@ -31,36 +31,39 @@ GlobalObservablesHook::GlobalObservablesHook(std::size_t n_particles, double bou
                                              double dt)
     : boundary_velocity_(boundary_velocity), dt_step_(dt), n_particles_(n_particles) {}
 
-void GlobalObservablesHook::Sums::clear_keeping_storage() {
-  std::vector<PowerRecord> keep = std::move(records);
-  keep.clear();
-  *this = Sums{};
-  records = std::move(keep);
+void GlobalObservablesHook::contact(const ContactSample& s) {
+  serial_records_.reserve_more(1);
+  const double image_vx = shift_ky(s.shift) * boundary_velocity_;  // ShiftTable::vx
+  observe_contact(s, image_vx, total_, serial_records_);
 }
 
-void GlobalObservablesHook::Sums::add_sums(const Sums& o) {
-  for (auto [t, u] : {std::pair<Tensor2*, const Tensor2*>{&sn, &o.sn}, {&st, &o.st}}) {
-    t->xx += u->xx;
-    t->xy += u->xy;
-    t->yx += u->yx;
-    t->yy += u->yy;
+void GlobalObservablesHook::begin_kernel_observation(std::size_t chunks, int threads) {
+  if (chunk_sums_.size() < chunks) {
+    chunk_sums_.resize(chunks);
+    chunk_segments_.resize(chunks);
   }
-  injected += o.injected;
-  en += o.en;
-  et += o.et;
-  spring_change += o.spring_change;
-  discarded += o.discarded;
-  contacts += o.contacts;
-}
-
-void GlobalObservablesHook::begin_chunks(std::size_t chunks) {
-  if (chunks_.size() < chunks) chunks_.resize(chunks);
-  for (std::size_t k = 0; k < chunks; ++k) chunks_[k].clear_keeping_storage();
+  if (thread_records_.size() < static_cast<std::size_t>(threads))
+    thread_records_.resize(static_cast<std::size_t>(threads));
+  for (PowerRecords& r : thread_records_) r.clear();
+  for (std::size_t k = 0; k < chunks; ++k) chunk_sums_[k] = ContactSums{};
   used_chunks_ = chunks;
 }
 
-void GlobalObservablesHook::end_chunks() {
-  for (std::size_t k = 0; k < used_chunks_; ++k) total_.add_sums(chunks_[k]);
+ObservationTarget GlobalObservablesHook::open_chunk(std::size_t chunk, int thread,
+                                                    std::size_t pairs) {
+  PowerRecords& r = thread_records_[static_cast<std::size_t>(thread)];
+  r.reserve_more(pairs);  // at most one record per pair
+  chunk_segments_[chunk] = Segment{&r, r.size, r.size};
+  return ObservationTarget{&chunk_sums_[chunk], &r};
+}
+
+void GlobalObservablesHook::close_chunk(std::size_t chunk) {
+  Segment& s = chunk_segments_[chunk];
+  s.end = s.records->size;
+}
+
+void GlobalObservablesHook::end_kernel_observation() {
+  for (std::size_t k = 0; k < used_chunks_; ++k) total_.add(chunk_sums_[k]);
 }
 
 namespace {
@@ -69,16 +72,22 @@ Tensor2 scaled(const Tensor2& t, double f) { return {f * t.xx, f * t.xy, f * t.y
 
 /// Largest radius: the mean flow is measured in strips of width 2 R_max (SPEC.md section 5).
 double max_radius(const Particles& p) {
+  // Parallel and vectorised (a serial max is a chain of dependent maxsd: it showed up in
+  // the profile of the sampled step, with the other thread spinning meanwhile).
   double rmax = 0;
-  for (std::size_t a = 0; a < p.size(); ++a) rmax = std::max(rmax, p.radius[a]);
+  const double* radius = p.radius.data();
+  const std::int64_t n = static_cast<std::int64_t>(p.size());
+#pragma omp parallel for simd schedule(static) reduction(max : rmax)
+  for (std::int64_t a = 0; a < n; ++a) rmax = std::max(rmax, radius[a]);
   return rmax;
 }
 
 }  // namespace
 
 void GlobalObservablesHook::reset() {
-  total_.clear_keeping_storage();
-  for (std::size_t k = 0; k < used_chunks_; ++k) chunks_[k].clear_keeping_storage();
+  total_ = ContactSums{};
+  serial_records_.clear();
+  for (PowerRecords& r : thread_records_) r.clear();
   used_chunks_ = 0;
 }
 
@@ -95,18 +104,16 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   g.time = static_cast<double>(g.step) * box.dt();
   g.strain = box.strain(g.step);
   g.offset = box.offset(g.step);
-  g.stress_normal = scaled(total_.sn, -inv_area);
-  g.stress_tangential = scaled(total_.st, -inv_area);
-  // The records in pair order: serial contacts first, then the chunks in order.
-  std::vector<const std::vector<PowerRecord>*> records{&total_.records};
-  for (std::size_t k = 0; k < used_chunks_; ++k) records.push_back(&chunks_[k].records);
+  const ContactSums& c = total_;
+  g.stress_normal = scaled(Tensor2{c.sn_xx, c.sn_xy, c.sn_yx, c.sn_yy}, -inv_area);
+  g.stress_tangential = scaled(Tensor2{c.st_xx, c.st_xy, c.st_yx, c.st_yy}, -inv_area);
 
   // Mean flow U(y): strip means (src/strip_stress.hpp), particles mapped into the primary
   // cell by the Lees–Edwards rule.
   const StripGrid grid(box.lx(), box.ly(), 2.0 * max_radius(p));
   StripProfile flow;
   measure_strip_means(p, box, grid, flow);  // U(y) only: the strip moments are not needed
-  const double c = inertia_factor(sim.settings().inertia);
+  const double inertia = inertia_factor(sim.settings().inertia);
   struct ParticleSums {
     Tensor2 kin;
     double ke = 0, kr = 0, tg = 0, torque = 0;
@@ -127,7 +134,7 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
         for (std::size_t a = begin; a < end; ++a) {
           const double m = p.mass[a];
           s.ke += 0.5 * m * (p.vx[a] * p.vx[a] + p.vy[a] * p.vy[a]);
-          s.kr += 0.5 * c * m * p.radius[a] * p.radius[a] * p.omega[a] * p.omega[a];
+          s.kr += 0.5 * inertia * m * p.radius[a] * p.radius[a] * p.omega[a] * p.omega[a];
           const PrimaryCellImage img = primary_cell_image(p.y[a], p.vx[a], ly, vb);
           const std::size_t strip = static_cast<std::size_t>(grid.strip_of(img.y));
           const double ux = img.vx - flow.mean_vx[strip], uy = p.vy[a] - flow.mean_vy[strip];
@@ -139,7 +146,6 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
         }
       });
   Tensor2 kin = ps.kin;
-  const double ke = ps.ke, kr = ps.kr, tg = ps.tg, torque = ps.torque;
   kin.yx = kin.xy;
   g.stress_kinetic = scaled(kin, -inv_area);
   g.pressure_normal = -0.5 * (g.stress_normal.xx + g.stress_normal.yy);
@@ -147,51 +153,20 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   g.pressure_kinetic = -0.5 * (g.stress_kinetic.xx + g.stress_kinetic.yy);
   g.pressure = g.pressure_normal + g.pressure_tangential + g.pressure_kinetic;
 
-  g.contacts = total_.contacts;
-  g.coordination =
-      n > 0 ? 2.0 * static_cast<double>(total_.contacts) / static_cast<double>(n) : 0.0;
-  // Contacts per particle, counted over the record lists in parallel (each list read by
-  // the thread that filled it) into per-thread counters, then added per particle:
-  // integer sums, the same for any thread count and order.
-  const std::int64_t lists = static_cast<std::int64_t>(records.size());
-  const int threads = omp_get_max_threads();
-  std::vector<std::vector<std::int32_t>> counts(static_cast<std::size_t>(threads));
-  std::int64_t carriers = 0, carrier_contacts = 0;
-  const std::int64_t ni = static_cast<std::int64_t>(n);
-#pragma omp parallel
-  {
-    std::vector<std::int32_t>& mine = counts[static_cast<std::size_t>(omp_get_thread_num())];
-    mine.assign(n, 0);
-#pragma omp for schedule(static)
-    for (std::int64_t k = 0; k < lists; ++k) {
-      for (const PowerRecord& r : *records[static_cast<std::size_t>(k)]) {
-        ++mine[static_cast<std::size_t>(r.i)];
-        ++mine[static_cast<std::size_t>(r.j)];
-      }
-    }
-#pragma omp for schedule(static) reduction(+ : carriers, carrier_contacts)
-    for (std::int64_t a = 0; a < ni; ++a) {
-      std::int64_t z = 0;
-      for (const auto& c : counts)
-        if (!c.empty()) z += c[static_cast<std::size_t>(a)];
-      if (z >= 2) {
-        ++carriers;
-        carrier_contacts += z;
-      }
-    }
-  }
-  g.rattlers = static_cast<std::int64_t>(n) - carriers;
-  g.coordination_no_rattlers =
-      carriers > 0 ? static_cast<double>(carrier_contacts) / static_cast<double>(carriers) : 0.0;
-
-  g.kinetic_energy = ke;
-  g.rotational_energy = kr;
-  g.elastic_energy_normal = total_.en;
-  g.elastic_energy_tangential = total_.et;
-  g.granular_temperature = n > 0 ? tg / (2.0 * static_cast<double>(n)) : 0.0;
-  g.injected_power = total_.injected;
-  // Powers with the full-step velocities (see PowerRecord).
-  // Per record list (the serial list, then one per chunk), in parallel, added in order.
+  // The power records in pair order: the serial ones first, then the chunks in order. Each
+  // chunk's records are read by the thread that ran its kernel (same static schedule).
+  std::vector<Segment> segments;
+  if (serial_records_.size > 0) segments.push_back(Segment{&serial_records_, 0, serial_records_.size});
+  segments.insert(segments.end(), chunk_segments_.begin(),
+                  chunk_segments_.begin() + static_cast<std::ptrdiff_t>(used_chunks_));
+  const VerletList& list = sim.verlet_list();
+  const std::int32_t* pair_i = list.i.data();
+  const std::int32_t* pair_j = list.j.data();
+  const std::uint8_t* pair_shift = list.shift.data();
+  const std::size_t list_size = list.size();
+  // One pass over the records: powers with the full-step velocities, per segment (added in
+  // order), and contacts per particle in per-thread integer counters (the same totals for
+  // any thread count and order).
   struct PowerSums {
     double dn = 0, dt = 0, wt = 0;
     void add(const PowerSums& o) {
@@ -200,30 +175,81 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
       wt += o.wt;
     }
   };
-  std::vector<PowerSums> power(records.size());
-#pragma omp parallel for schedule(static)
-  for (std::int64_t k = 0; k < lists; ++k) {
-    PowerSums& s = power[static_cast<std::size_t>(k)];
-    for (const PowerRecord& c : *records[static_cast<std::size_t>(k)]) {
-      const double vrx = p.vx[c.i] - (p.vx[c.j] + c.ky * vb), vry = p.vy[c.i] - p.vy[c.j];
-      const double vn = vrx * c.nx + vry * c.ny;
-      const double rot = p.radius[c.i] * p.omega[c.i] + p.radius[c.j] * p.omega[c.j];
-      // v_t = (v_r - v_n n) - (R_i w_i + R_j w_j) t, t = (-n_y, n_x) (SPEC.md section 1).
-      const double vtx = vrx - vn * c.nx + rot * c.ny;
-      const double vty = vry - vn * c.ny - rot * c.nx;
-      s.dn += c.normal_damping * vn;
-      s.dt += -(c.damp_tx * vtx + c.damp_ty * vty);
-      s.wt += c.ftx * vtx + c.fty * vty;
+  std::vector<PowerSums> power(segments.size());
+  const std::int64_t nseg = static_cast<std::int64_t>(segments.size());
+  const int threads = omp_get_max_threads();
+  if (counts_.size() < static_cast<std::size_t>(threads)) counts_.resize(static_cast<std::size_t>(threads));
+  std::int64_t carriers = 0, carrier_contacts = 0;
+  const std::int64_t ni = static_cast<std::int64_t>(n);
+  int team = 1;
+  bool stale = false;  // a record names a pair the list no longer has
+#pragma omp parallel
+  {
+#pragma omp single
+    team = omp_get_num_threads();
+    std::vector<std::int32_t>& mine = counts_[static_cast<std::size_t>(omp_get_thread_num())];
+    mine.assign(n, 0);
+#pragma omp for schedule(static) reduction(|| : stale)
+    for (std::int64_t q = 0; q < nseg; ++q) {
+      const Segment& seg = segments[static_cast<std::size_t>(q)];
+      const PowerRecords& r = *seg.records;
+      PowerSums s;
+      for (std::size_t k = seg.begin; k < seg.end; ++k) {
+        const std::size_t c = static_cast<std::size_t>(r.pair[k]);
+        if (c >= list_size) {
+          stale = true;
+          continue;
+        }
+        const std::size_t i = static_cast<std::size_t>(pair_i[c]);
+        const std::size_t j = static_cast<std::size_t>(pair_j[c]);
+        ++mine[i];
+        ++mine[j];
+        const double ky = shift_ky(pair_shift[c]);
+        const double nx = r.nx[k], ny = r.ny[k];
+        const double vrx = p.vx[i] - (p.vx[j] + ky * vb), vry = p.vy[i] - p.vy[j];
+        const double vn = vrx * nx + vry * ny;
+        const double rot = p.radius[i] * p.omega[i] + p.radius[j] * p.omega[j];
+        // v_t = (v_r - v_n n) - (R_i w_i + R_j w_j) t, t = (-n_y, n_x) (SPEC.md section 1).
+        const double vtx = vrx - vn * nx + rot * ny;
+        const double vty = vry - vn * ny - rot * nx;
+        s.dn += r.normal_damping[k] * vn;
+        s.dt += -(r.damp_tx[k] * vtx + r.damp_ty[k] * vty);
+        s.wt += r.ftx[k] * vtx + r.fty[k] * vty;
+      }
+      power[static_cast<std::size_t>(q)] = s;
+    }
+#pragma omp for schedule(static) reduction(+ : carriers, carrier_contacts)
+    for (std::int64_t a = 0; a < ni; ++a) {
+      std::int64_t z = 0;
+      for (int t = 0; t < team; ++t) z += counts_[static_cast<std::size_t>(t)][static_cast<std::size_t>(a)];
+      if (z >= 2) {
+        ++carriers;
+        carrier_contacts += z;
+      }
     }
   }
+  if (stale)
+    throw std::logic_error(
+        "GlobalObservablesHook::finish: the Verlet list changed after the sampled step");
+  g.contacts = c.contacts;
+  g.coordination = n > 0 ? 2.0 * static_cast<double>(c.contacts) / static_cast<double>(n) : 0.0;
+  g.rattlers = static_cast<std::int64_t>(n) - carriers;
+  g.coordination_no_rattlers =
+      carriers > 0 ? static_cast<double>(carrier_contacts) / static_cast<double>(carriers) : 0.0;
+
+  g.kinetic_energy = ps.ke;
+  g.rotational_energy = ps.kr;
+  g.elastic_energy_normal = c.elastic_normal;
+  g.elastic_energy_tangential = c.elastic_tangential;
+  g.granular_temperature = n > 0 ? ps.tg / (2.0 * static_cast<double>(n)) : 0.0;
+  g.injected_power = c.injected;
   PowerSums total_power;
   for (const PowerSums& s : power) total_power.add(s);
-  const double dn = total_power.dn, dt = total_power.dt, wt = total_power.wt;
-  g.dissipation_normal = dn;
-  g.dissipation_tangential = dt;
-  g.dissipation_sliding = -wt - (total_.spring_change - total_.discarded) / dt_step_ - dt;
-  g.tangential_spring_energy_change = total_.spring_change - total_.discarded;
-  g.torque_mean = n > 0 ? torque / static_cast<double>(n) : 0.0;
+  g.dissipation_normal = total_power.dn;
+  g.dissipation_tangential = total_power.dt;
+  g.tangential_spring_energy_change = c.spring_change - c.discarded;
+  g.dissipation_sliding = -total_power.wt - g.tangential_spring_energy_change / dt_step_ - total_power.dt;
+  g.torque_mean = n > 0 ? ps.torque / static_cast<double>(n) : 0.0;
   return g;
 }
 

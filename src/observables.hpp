@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "contact_observables.hpp"
 #include "contact_sample.hpp"
 #include "simulation.hpp"
 
@@ -55,82 +56,54 @@ struct GlobalObservables {
 /// Column names of the CSV time series, in write order.
 const std::vector<std::string>& observable_columns();
 
+/// The global observables of one step. Two ways to feed it:
+/// - in the kernel (what Simulation::step does with this hook alone): the recording kernel
+///   writes each 512-pair chunk's ContactSums and power records (kernels/
+///   contact_observables.hpp) through begin_kernel_observation() ... end_kernel_observation();
+///   chunk sums are added in chunk order, so the result is the same for any thread count;
+/// - one sample at a time (contact(), separation()), e.g. inside a CompositeHook.
+/// Both give the same observables up to rounding (the vector kernels sum lane-wise).
 class GlobalObservablesHook {
  public:
   static constexpr bool enabled = true;
   /// dt: the time step (dissipation is reported as a power).
   GlobalObservablesHook(std::size_t n_particles, double boundary_velocity, double dt);
-  void contact(const ContactSample& s) { accumulate(total_, s); }
-  void separation(const SeparationSample& s) { discard(total_, s); }
+  void contact(const ContactSample& s);
+  void separation(const SeparationSample& s) { observe_separation(s, total_); }
   /// Forget the accumulated sample, keeping the storage: a hook reused across sampling
   /// steps allocates nothing after the first.
   void reset();
 
-  // Chunked accumulation (takes_chunks, contact_sample_buffer.hpp): chunk parts are
-  // added to the total in chunk order by end_chunks().
-  void begin_chunks(std::size_t chunks);
-  void contact(std::size_t chunk, const ContactSample& s) { accumulate(chunks_[chunk], s); }
-  void separation(std::size_t chunk, const SeparationSample& s) { discard(chunks_[chunk], s); }
-  void end_chunks();
+  // In-kernel observation (observes_in_kernel, simulation.hpp). open_chunk() is called on
+  // the thread that runs the chunk's kernel, with the chunk's pair count, and gives the
+  // kernel its destination; close_chunk() after the kernel.
+  void begin_kernel_observation(std::size_t chunks, int threads);
+  ObservationTarget open_chunk(std::size_t chunk, int thread, std::size_t pairs);
+  void close_chunk(std::size_t chunk);
+  void end_kernel_observation();
 
-  /// Call after the step: kinetic parts, powers with the full-step velocities, 1/A.
+  /// Call after the step (before the list changes: the power records name pairs of the
+  /// Verlet list): kinetic parts, powers with the full-step velocities, 1/A.
   GlobalObservables finish(const Simulation& sim) const;
 
  private:
-  /// What finish() needs of a contact to evaluate powers with the full-step velocities:
-  /// in the velocity-Verlet energy budget a force evaluated at step n does work with the
-  /// velocity of step n, while the force law itself used the half-step velocity.
-  struct PowerRecord {
-    std::int32_t i, j, ky;
-    double nx, ny;
-    double normal_damping;      ///< c_n v_n (half step): damping force on i is -this * n
-    double ftx, fty;            ///< tangential force on i
-    double damp_tx, damp_ty;    ///< tangential dashpot force on i, -c_t v_t (half step)
+  /// A range of power records, in pair order: records of one chunk, or the serial ones.
+  struct Segment {
+    const PowerRecords* records;
+    std::size_t begin, end;
   };
-  /// Contact sums of the whole list (total_) or of one chunk of it.
-  struct Sums {
-    Tensor2 sn, st;
-    double injected = 0, en = 0, et = 0, spring_change = 0, discarded = 0;
-    std::int64_t contacts = 0;
-    std::vector<PowerRecord> records;  ///< in pair order
-    void clear_keeping_storage();
-    void add_sums(const Sums& o);      ///< the scalar and tensor sums (not the records)
-  };
-  inline void accumulate(Sums& sums, const ContactSample& s) const;
-  static void discard(Sums& sums, const SeparationSample& s) {
-    // The discarded history takes its spring energy with it.
-    sums.discarded += 0.5 * s.kt * (s.xi_x * s.xi_x + s.xi_y * s.xi_y);
-  }
 
   double boundary_velocity_ = 0, dt_step_ = 1;
   std::size_t n_particles_ = 0;
-  Sums total_;                ///< serial contacts, then (end_chunks) the chunk sums
-  std::vector<Sums> chunks_;  ///< records of chunked samples stay here, in chunk order
+  ContactSums total_;             ///< serial contacts, then (end_kernel_observation) the chunks
+  PowerRecords serial_records_;   ///< records of the serial interface
+  std::vector<ContactSums> chunk_sums_;
+  std::vector<PowerRecords> thread_records_;  ///< one per thread, its chunks in order
+  std::vector<Segment> chunk_segments_;
   std::size_t used_chunks_ = 0;
+  /// finish()'s per-thread contact counters (scratch kept between samples).
+  mutable std::vector<std::vector<std::int32_t>> counts_;
 };
-
-inline void GlobalObservablesHook::accumulate(Sums& a, const ContactSample& s) const {
-  // Stress -(1/A) sum r_a f_b: the sign and 1/A are applied in finish().
-  a.sn.xx += s.dx * s.fnx;
-  a.sn.xy += s.dx * s.fny;
-  a.sn.yx += s.dy * s.fnx;
-  a.sn.yy += s.dy * s.fny;
-  a.st.xx += s.dx * s.ftx;
-  a.st.xy += s.dx * s.fty;
-  a.st.yx += s.dy * s.ftx;
-  a.st.yy += s.dy * s.fty;
-  // Boundary power: j's image moves with vx_j + ky rate Ly; the force on it is -f.
-  const int ky = static_cast<int>(s.shift) / 5 - 1;
-  if (ky != 0) a.injected += ky * boundary_velocity_ * (s.fnx + s.ftx);
-  a.en += 0.5 * s.kn * s.overlap * s.overlap;
-  const double xi2 = s.xi_x * s.xi_x + s.xi_y * s.xi_y;
-  a.et += 0.5 * s.kt * xi2;
-  a.spring_change += 0.5 * s.kt * (xi2 - (s.xi_old_x * s.xi_old_x + s.xi_old_y * s.xi_old_y));
-  const double cn = s.damping_mass * s.gamma_n, ct = s.damping_mass * s.gamma_t;
-  a.records.push_back(PowerRecord{s.i, s.j, ky, s.dx / s.r, s.dy / s.r, cn * s.vn, s.ftx,
-                                  s.fty, -ct * s.vtx, -ct * s.vty});
-  ++a.contacts;
-}
 
 /// CSV writer for the time series (header line, one row per sample, 17 digits).
 class ObservablesWriter {

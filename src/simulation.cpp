@@ -18,9 +18,9 @@ Simulation::Simulation(Particles particles, LeesEdwardsBox box, EngineSettings s
       step_(start_step) {
   if (!(settings_.dt > 0.0)) throw std::invalid_argument("time step must be positive");
   particles_.update_integration_factors(settings_.dt, settings_.inertia);
-  update_kernel_ = select_contact_kernel(settings_.kernel, true, false);
+  update_kernel_ = select_contact_kernel(settings_.kernel, true, Recording::none);
   particle_pass_ = select_particle_pass(settings_.kernel);
-  setup_kernel_ = select_contact_kernel(settings_.kernel, false, false);
+  setup_kernel_ = select_contact_kernel(settings_.kernel, false, Recording::none);
 }
 
 void Simulation::setup() {

@@ -12,7 +12,11 @@
 // at the end of a step.
 #pragma once
 
+#include <omp.h>
+
 #include <cstdint>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "contact_kernel_dispatch.hpp"
@@ -48,6 +52,21 @@ struct EngineSettings {
 /// to the caller.
 ParticlePassArgs particle_pass_args(Particles& p, const VerletList& list, double* rows,
                                     const EngineSettings& settings);
+
+/// A hook "observes in the kernel" when the recording kernel can write its measurements
+/// directly (Recording::observations, kernels/contact_observables.hpp) instead of a sample
+/// per contact. It provides, besides contact(s) / separation(s):
+///   void begin_kernel_observation(std::size_t chunks, int threads);   // serial, before
+///   ObservationTarget open_chunk(std::size_t chunk, int thread, std::size_t pairs);
+///   void close_chunk(std::size_t chunk);            // concurrent across chunks, per thread
+///   void end_kernel_observation();                                    // serial, after
+/// GlobalObservablesHook (src/observables.hpp) is one.
+template <class Hook, class = void>
+struct observes_in_kernel : std::false_type {};
+template <class Hook>
+struct observes_in_kernel<
+    Hook, std::void_t<decltype(std::declval<Hook&>().begin_kernel_observation(std::size_t{}, 0))>>
+    : std::true_type {};
 
 class Simulation {
  public:
@@ -198,27 +217,38 @@ void Simulation::compute_pair_records(Hook& hook) {
   const std::size_t npairs = list_.size();
   constexpr std::size_t kChunk = 512;  // a multiple of every vector width
   const std::int64_t chunks = static_cast<std::int64_t>((npairs + kChunk - 1) / kChunk);
-  // At a sampling step the same kernel arithmetic also records every contact, into one
-  // buffer per chunk; the hook then sees the chunks in order (deterministic for any
-  // thread count).
+  // At a sampling step the same kernel arithmetic also records, per 512-pair chunk: the
+  // observations of a hook that observes in the kernel (its sums and power records), or
+  // else every contact's sample, replayed into the hook in chunk order. Either way the
+  // result does not depend on the thread count.
+  constexpr bool in_kernel = Hook::enabled && observes_in_kernel<Hook>::value;
+  constexpr Recording recording = !Hook::enabled ? Recording::none
+                                  : in_kernel    ? Recording::observations
+                                                 : Recording::samples;
   const ContactKernelFn kernel =
-      Hook::enabled ? select_contact_kernel(settings_.kernel, UpdateHistory, true)
-                    : (UpdateHistory ? update_kernel_ : setup_kernel_);
-  // A hook that takes chunks gets each chunk's samples right away, on the recording thread.
-  constexpr bool chunked = Hook::enabled && takes_chunks<Hook>::value;
-  if (Hook::enabled && samples_.size() < static_cast<std::size_t>(chunks)) samples_.resize(chunks);
-  if constexpr (chunked) hook.begin_chunks(static_cast<std::size_t>(chunks));
+      recording != Recording::none ? select_contact_kernel(settings_.kernel, UpdateHistory, recording)
+                                   : (UpdateHistory ? update_kernel_ : setup_kernel_);
+  if (recording == Recording::samples && samples_.size() < static_cast<std::size_t>(chunks))
+    samples_.resize(chunks);
+  if constexpr (in_kernel)
+    hook.begin_kernel_observation(static_cast<std::size_t>(chunks), omp_get_max_threads());
 #pragma omp parallel for schedule(static)
   for (std::int64_t b = 0; b < chunks; ++b) {
     const std::size_t begin = static_cast<std::size_t>(b) * kChunk;
     const std::size_t end = begin + kChunk < npairs ? begin + kChunk : npairs;
-    ContactSampleBuffer* record = Hook::enabled ? &samples_[b] : nullptr;
-    if (record) record->clear();
-    kernel(pv, pairs, begin, end, shifts, settings_.law, settings_.dt, record);
-    if constexpr (chunked) record->replay_chunk(hook, static_cast<std::size_t>(b));
+    KernelRecording record;
+    if constexpr (recording == Recording::samples) {
+      record.samples = &samples_[b];
+      record.samples->clear();
+    }
+    if constexpr (in_kernel)
+      record.observations =
+          hook.open_chunk(static_cast<std::size_t>(b), omp_get_thread_num(), end - begin);
+    kernel(pv, pairs, begin, end, shifts, settings_.law, settings_.dt, &record);
+    if constexpr (in_kernel) hook.close_chunk(static_cast<std::size_t>(b));
   }
-  if constexpr (chunked) {
-    hook.end_chunks();
+  if constexpr (in_kernel) {
+    hook.end_kernel_observation();
   } else if constexpr (Hook::enabled) {
     for (std::int64_t b = 0; b < chunks; ++b) samples_[b].replay(hook);
   }

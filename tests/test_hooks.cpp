@@ -96,15 +96,17 @@ HookedStep sheared_sample(Simulation& sim) {
   return out;
 }
 
-/// Forwards to a GlobalObservablesHook through the serial interface only (no
-/// begin_chunks): the Simulation then replays all chunks in order on one thread.
+/// Forwards to a GlobalObservablesHook through the serial interface only (it does not
+/// observe in the kernel): the Simulation records every contact's sample and replays the
+/// chunks in order on one thread.
 struct SerialOnly {
   static constexpr bool enabled = true;
   GlobalObservablesHook* hook;
   void contact(const ContactSample& s) { hook->contact(s); }
   void separation(const SeparationSample& s) { hook->separation(s); }
 };
-static_assert(takes_chunks<GlobalObservablesHook>::value && !takes_chunks<SerialOnly>::value);
+static_assert(observes_in_kernel<GlobalObservablesHook>::value &&
+              !observes_in_kernel<SerialOnly>::value);
 
 std::vector<double> observable_values(const GlobalObservables& g) {
   return {g.stress_normal.xx,     g.stress_normal.xy,      g.stress_normal.yx,
@@ -117,23 +119,29 @@ std::vector<double> observable_values(const GlobalObservables& g) {
           g.dissipation_tangential, g.dissipation_sliding, g.torque_mean};
 }
 
-TEST(GlobalObservablesHook, ChunkedReplayAgreesWithSerialAndIsThreadCountIndependent) {
-  // ~9000 pairs: 18 chunks of 512, replayed on two threads into per-chunk parts.
+class KernelObservations : public ::testing::TestWithParam<KernelIsa> {};
+
+TEST_P(KernelObservations, AgreeWithSerialSamplesAndAreThreadCountIndependent) {
+  // ~9000 pairs: 18 chunks of 512, observed on two threads into per-chunk sums and
+  // per-thread records, against every contact's sample replayed serially.
+  const KernelIsa kernel = GetParam();
+  if (!isa_available(kernel)) GTEST_SKIP() << isa_name(kernel) << " not available";
   static const test::Scene big = test::relaxed_scene(64, 64, 1.15, 1e-3, 1e-3, 5, 1500);
   const LeesEdwardsBox box(big.lx, big.ly, 2e-3, 0.05);
-  Simulation sim(big.particles, box, shear_settings());
+  Simulation sim(big.particles, box, shear_settings(kernel));
   sim.run(200);
   ASSERT_GT(sim.verlet_list().size(), 8u * 512u);
   const std::size_t n = sim.particles().size();
   const double vb = sim.box().boundary_velocity(), dt = sim.settings().dt;
   const int saved = omp_get_max_threads();
-  std::vector<GlobalObservables> chunked;
-  for (int threads : {1, 2}) {
+  std::vector<GlobalObservables> in_kernel;
+  GlobalObservablesHook reused(n, vb, dt);  // reset between samples, as the driver does
+  for (int threads : {1, 2, 2}) {
     omp_set_num_threads(threads);
     Simulation copy = sim;
-    GlobalObservablesHook hook(n, vb, dt);
-    copy.step(hook);
-    chunked.push_back(hook.finish(copy));
+    reused.reset();
+    copy.step(reused);
+    in_kernel.push_back(reused.finish(copy));
   }
   omp_set_num_threads(2);
   Simulation copy = sim;
@@ -143,17 +151,28 @@ TEST(GlobalObservablesHook, ChunkedReplayAgreesWithSerialAndIsThreadCountIndepen
   const GlobalObservables reference = inner.finish(copy);
   omp_set_num_threads(saved);
 
-  const std::vector<double> one = observable_values(chunked[0]), two = observable_values(chunked[1]);
+  const std::vector<double> one = observable_values(in_kernel[0]);
+  const std::vector<double> two = observable_values(in_kernel[1]);
+  const std::vector<double> again = observable_values(in_kernel[2]);
   const std::vector<double> ref = observable_values(reference);
   EXPECT_EQ(std::memcmp(one.data(), two.data(), one.size() * sizeof(double)), 0)
-      << "chunk parts must be merged in chunk order, whatever the thread count";
-  EXPECT_EQ(chunked[0].contacts, reference.contacts);
-  EXPECT_EQ(chunked[0].rattlers, reference.rattlers);
+      << "chunk sums must be added in chunk order, whatever the thread count";
+  EXPECT_EQ(std::memcmp(two.data(), again.data(), two.size() * sizeof(double)), 0)
+      << "a reused hook must forget the previous sample";
+  EXPECT_EQ(in_kernel[0].contacts, reference.contacts);
+  EXPECT_EQ(in_kernel[0].rattlers, reference.rattlers);
   EXPECT_GT(reference.contacts, 4000);
-  // Sums of the same terms in another association: equal to round-off.
+  EXPECT_NE(reference.dissipation_sliding, 0.0);
+  // The same terms summed in another association (lane-wise in the vector kernels, with
+  // fused multiply-adds): equal to round-off.
   for (std::size_t k = 0; k < ref.size(); ++k)
     EXPECT_NEAR(one[k], ref[k], 1e-12 * std::fabs(ref[k]) + 1e-300) << "value " << k;
 }
+
+INSTANTIATE_TEST_SUITE_P(Isa, KernelObservations,
+                         ::testing::Values(KernelIsa::reference, KernelIsa::sse2, KernelIsa::avx2,
+                                           KernelIsa::avx512),
+                         [](const auto& info) { return std::string(isa_name(info.param)); });
 
 TEST(ParticleStress, TorquesEqualTheEngineTorquesToRoundOff) {
   Simulation sim(dense_scene().particles, shear_box(), shear_settings());
@@ -287,7 +306,7 @@ bool same_bits(const T& a, const T& b, std::size_t n) {
 
 class HooksDoNotChangeTheTrajectory : public ::testing::TestWithParam<KernelIsa> {};
 
-TEST_P(HooksDoNotChangeTheTrajectory, CompositeHookEveryTenStepsVersusNoHook) {
+TEST_P(HooksDoNotChangeTheTrajectory, HookedStepsEveryTenStepsVersusNoHook) {
   const KernelIsa kernel = GetParam();
   if (!isa_available(kernel)) GTEST_SKIP() << isa_name(kernel) << " not available";
   Simulation hooked(dense_scene().particles, shear_box(), shear_settings(kernel));
@@ -295,7 +314,13 @@ TEST_P(HooksDoNotChangeTheTrajectory, CompositeHookEveryTenStepsVersusNoHook) {
   const std::size_t n = hooked.particles().size();
   double sigma_sum = 0;  // use the results, so nothing can be optimised away
   for (int s = 1; s <= 300; ++s) {
-    if (s % 10 == 0) {
+    if (s % 20 == 10) {
+      // The global observables alone: observed in the kernel (Recording::observations).
+      GlobalObservablesHook global(n, hooked.box().boundary_velocity(), hooked.settings().dt);
+      hooked.step(global);
+      sigma_sum += global.finish(hooked).stress_tangential.xy;
+    } else if (s % 20 == 0) {
+      // A composite: every contact's sample, replayed (Recording::samples).
       GlobalObservablesHook global(n, hooked.box().boundary_velocity(), hooked.settings().dt);
       StripStressHook strips(hooked.box(), 1.4), wide_strips(hooked.box(), 5.6);
       ParticleStressHook per_particle(n);

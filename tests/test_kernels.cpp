@@ -189,16 +189,25 @@ const KernelScene& kernel_scene() {
 
 struct KernelRun {
   VerletList list;
-  ContactSampleBuffer samples;
+  ContactSampleBuffer samples;   // Recording::samples
+  ContactSums sums;              // Recording::observations
+  PowerRecords records;
 };
 
+KernelRun run_kernel(KernelVariant v, bool update, Recording recording, const KernelScene& s,
+                     const VerletList& input, std::size_t begin, std::size_t end) {
+  KernelRun out{input, {}, {}, {}};
+  const PairView pairs = out.list.view();
+  out.records.reserve_more(end - begin);
+  KernelRecording destination{&out.samples, ObservationTarget{&out.sums, &out.records}};
+  select_contact_kernel(v.isa, update, recording)(s.view(v.rows), pairs, begin, end, s.shifts,
+                                                  s.law, kDt, &destination);
+  return out;
+}
 KernelRun run_kernel(KernelVariant v, bool update, bool record, const KernelScene& s,
                      const VerletList& input, std::size_t begin, std::size_t end) {
-  KernelRun out{input, {}};
-  const PairView pairs = out.list.view();
-  select_contact_kernel(v.isa, update, record)(s.view(v.rows), pairs, begin, end, s.shifts,
-                                               s.law, kDt, record ? &out.samples : nullptr);
-  return out;
+  return run_kernel(v, update, record ? Recording::samples : Recording::none, s, input, begin,
+                    end);
 }
 KernelRun run_kernel(KernelVariant isa, bool update, bool record, const KernelScene& s,
                      const VerletList& input) {
@@ -471,9 +480,9 @@ TEST_P(KernelVsReference, RangesStartingAtBatchBoundariesComposeBitwise) {
     std::vector<std::size_t> cuts{0};
     for (std::size_t k = 1; cuts.back() + 37 * w * k < n; ++k) cuts.push_back(cuts.back() + 37 * w * k);
     cuts.push_back(n);
-    KernelRun pieces{s.list, {}};
+    KernelRun pieces{s.list, {}, {}, {}};
     const PairView pairs = pieces.list.view();
-    const ContactKernelFn fn = select_contact_kernel(GetParam().isa, update, false);
+    const ContactKernelFn fn = select_contact_kernel(GetParam().isa, update, Recording::none);
     for (std::size_t k = cuts.size() - 1; k > 0; --k)
       fn(s.view(GetParam().rows), pairs, cuts[k - 1], cuts[k], s.shifts, s.law, kDt, nullptr);
     for (int q = 0; q < 5; ++q)
@@ -660,6 +669,105 @@ TEST_P(KernelVsReference, RecordModeGivesTheSameRecordsBitwiseAndMatchingSamples
 
 TEST(ReferenceKernel, RecordModeGivesTheSameRecordsBitwiseAndMatchingSamples) {
   check_record_mode(KernelIsa::reference);
+}
+
+/// Observation mode (kernels/contact_observables.hpp) computes the same records bitwise as
+/// the plain kernel; its sums are those of the samples to round-off and its power records
+/// are the touching pairs in order, with the samples' values.
+void check_observation_mode(KernelVariant variant) {
+  const KernelIsa isa = variant.isa;
+  const KernelScene& s = kernel_scene();
+  const std::size_t n = s.list.size();
+  for (bool update : {true, false}) {
+    const KernelRun plain = run_kernel(variant, update, Recording::none, s, s.list, 0, n);
+    const KernelRun rec = run_kernel(variant, update, Recording::samples, s, s.list, 0, n);
+    const KernelRun obs = run_kernel(variant, update, Recording::observations, s, s.list, 0, n);
+    for (int q = 0; q < 5; ++q)
+      EXPECT_TRUE(bitwise_equal(quantity(obs.list, q), quantity(plain.list, q), n))
+          << isa_name(isa) << " " << kQuantity[q];
+    // The samples' contributions, one at a time in pair order.
+    ContactSums expected;
+    PowerRecords expected_records;
+    expected_records.reserve_more(n);
+    for (const ContactSample& c : rec.samples.contacts)
+      observe_contact(c, s.shifts.vx[c.shift], expected, expected_records);
+    for (const SeparationSample& sep : rec.samples.separations) observe_separation(sep, expected);
+    EXPECT_EQ(obs.sums.contacts, static_cast<std::int64_t>(s.touching_count()));
+    EXPECT_EQ(obs.sums.contacts, expected.contacts);
+    ASSERT_GT(expected.discarded, 0.0);
+    ASSERT_NE(expected.injected, 0.0);
+    // Scale of each sum: the sum of its terms' magnitudes, bounded here by the largest
+    // term times the number of terms.
+    const double terms = static_cast<double>(n);
+    auto near = [&](double got, double want, double scale, const char* what) {
+      EXPECT_NEAR(got, want, 64.0 * DBL_EPSILON * terms * scale) << isa_name(isa) << " " << what;
+      EXPECT_NE(want, 0.0) << what;
+    };
+    double f_scale = 0, r_scale = 0, en_scale = 0, et_scale = 0;
+    for (const ContactSample& c : rec.samples.contacts) {
+      f_scale = std::max({f_scale, std::fabs(c.fnx), std::fabs(c.fny), std::fabs(c.ftx),
+                          std::fabs(c.fty)});
+      r_scale = std::max(r_scale, c.r);
+      en_scale = std::max(en_scale, 0.5 * c.kn * c.overlap * c.overlap);
+      et_scale = std::max({et_scale, 0.5 * c.kt * (c.xi_x * c.xi_x + c.xi_y * c.xi_y),
+                           0.5 * c.kt * (c.xi_old_x * c.xi_old_x + c.xi_old_y * c.xi_old_y)});
+    }
+    const double stress = f_scale * r_scale;
+    near(obs.sums.sn_xx, expected.sn_xx, stress, "sn_xx");
+    near(obs.sums.sn_xy, expected.sn_xy, stress, "sn_xy");
+    near(obs.sums.sn_yx, expected.sn_yx, stress, "sn_yx");
+    near(obs.sums.sn_yy, expected.sn_yy, stress, "sn_yy");
+    near(obs.sums.st_xx, expected.st_xx, stress, "st_xx");
+    near(obs.sums.st_xy, expected.st_xy, stress, "st_xy");
+    near(obs.sums.st_yx, expected.st_yx, stress, "st_yx");
+    near(obs.sums.st_yy, expected.st_yy, stress, "st_yy");
+    near(obs.sums.injected, expected.injected, f_scale * s.shifts.vx[kShiftCount - 1], "injected");
+    near(obs.sums.elastic_normal, expected.elastic_normal, en_scale, "elastic_normal");
+    near(obs.sums.elastic_tangential, expected.elastic_tangential, et_scale, "elastic_tangential");
+    near(obs.sums.spring_change, expected.spring_change, et_scale, "spring_change");
+    near(obs.sums.discarded, expected.discarded, et_scale, "discarded");
+
+    ASSERT_EQ(obs.records.size, expected_records.size);
+    for (std::size_t k = 0; k < obs.records.size; ++k) {
+      ASSERT_EQ(obs.records.pair[k], expected_records.pair[k]) << k;
+      const PowerRecords& a = obs.records;
+      const PowerRecords& b = expected_records;
+      // Values of one contact: a few roundings apart (1/sqrt, fused multiply-adds).
+      const double tol = 8.0 * DBL_EPSILON;
+      EXPECT_NEAR(a.nx[k], b.nx[k], tol) << k;
+      EXPECT_NEAR(a.ny[k], b.ny[k], tol) << k;
+      EXPECT_NEAR(a.ftx[k], b.ftx[k], tol * f_scale) << k;
+      EXPECT_NEAR(a.fty[k], b.fty[k], tol * f_scale) << k;
+      EXPECT_NEAR(a.normal_damping[k], b.normal_damping[k],
+                  tol * (std::fabs(b.normal_damping[k]) + 1e-300)) << k;
+      EXPECT_NEAR(a.damp_tx[k], b.damp_tx[k], tol * (std::fabs(b.damp_tx[k]) + 1e-300)) << k;
+      EXPECT_NEAR(a.damp_ty[k], b.damp_ty[k], tol * (std::fabs(b.damp_ty[k]) + 1e-300)) << k;
+    }
+
+    // Observing a list in pieces appends the pieces' records in order and adds their sums.
+    const std::size_t w = isa_width(isa), cut = (n / 3) / w * w;
+    KernelRun pieces{s.list, {}, {}, {}};
+    pieces.records.reserve_more(n);
+    KernelRecording destination{nullptr, ObservationTarget{&pieces.sums, &pieces.records}};
+    const ContactKernelFn fn = select_contact_kernel(isa, update, Recording::observations);
+    fn(s.view(variant.rows), pieces.list.view(), 0, cut, s.shifts, s.law, kDt, &destination);
+    fn(s.view(variant.rows), pieces.list.view(), cut, n, s.shifts, s.law, kDt, &destination);
+    EXPECT_EQ(pieces.sums.contacts, obs.sums.contacts);
+    ASSERT_EQ(pieces.records.size, obs.records.size);
+    EXPECT_EQ(std::memcmp(pieces.records.pair.data(), obs.records.pair.data(),
+                          obs.records.size * sizeof(std::int64_t)),
+              0);
+    EXPECT_TRUE(bitwise_equal(pieces.records.ftx.data(), obs.records.ftx.data(), obs.records.size));
+    near(pieces.sums.sn_xy, obs.sums.sn_xy, stress, "pieces sn_xy");
+  }
+}
+
+TEST_P(KernelVsReference, ObservationModeGivesTheSameRecordsAndTheSamplesSums) {
+  check_observation_mode(GetParam());
+}
+
+TEST(ReferenceKernel, ObservationModeGivesTheSameRecordsAndTheSamplesSums) {
+  check_observation_mode(KernelIsa::reference);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -1,0 +1,23 @@
+// What a contact kernel records besides its per-pair records, chosen per call site at
+// compile time and passed at run time through one pointer (contact_kernel_dispatch.hpp).
+#pragma once
+
+#include "contact_observables.hpp"
+#include "contact_sample_buffer.hpp"
+
+namespace dstmd {
+
+enum class Recording {
+  none,          ///< forces and history only (every plain step)
+  samples,       ///< a ContactSample per touching contact, replayed into any hook
+  observations,  ///< the global observables' sums and power records (contact_observables.hpp)
+};
+
+/// The kernel's recording destination: `samples` for Recording::samples, `observations`
+/// for Recording::observations; unused for Recording::none (the pointer may be null).
+struct KernelRecording {
+  ContactSampleBuffer* samples = nullptr;
+  ObservationTarget observations;
+};
+
+}  // namespace dstmd
