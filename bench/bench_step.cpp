@@ -2,10 +2,14 @@
 // Counter ns_per_particle_step is wall time per particle per step. One iteration is
 // Simulation::run(kStepsPerIteration), the way the driver runs plain steps (each step's
 // kernel, reduction and kicks streamed in one pass); BM_SingleStep times step() alone.
+// BM_SampledRun is the driver's sampling: run(every, hook) with the global observables
+// hook on the last step, then finish() (the CSV write excluded); its cost over BM_Step is
+// the analysis hooks' overhead at that sampling interval.
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
 #include "bench_scene.hpp"
+#include "observables.hpp"
 
 namespace {
 
@@ -40,6 +44,26 @@ void step_benchmark(benchmark::State& state) {
 }
 
 void BM_Step(benchmark::State& state) { step_benchmark<true>(state); }
+
+void BM_SampledRun(benchmark::State& state) {
+  const std::size_t n = 16384;
+  const std::int64_t every = state.range(0);
+  omp_set_num_threads(static_cast<int>(state.range(1)));
+  dstmd::Simulation sim = dstmd::bench::sheared(n, 1e-5);
+  sim.run(100);
+  dstmd::GlobalObservablesHook hook(n, sim.box().boundary_velocity(), sim.settings().dt);
+  double sink = 0;
+  for (auto _ : state) {
+    hook.reset();
+    sim.run(every, hook);
+    sink += hook.finish(sim).stress_tangential.xy;
+  }
+  benchmark::DoNotOptimize(sink);
+  const double steps = static_cast<double>(state.iterations()) * static_cast<double>(every);
+  state.counters["ns_per_particle_step"] =
+      benchmark::Counter(steps * static_cast<double>(n) * 1e-9,
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
 void BM_SingleStep(benchmark::State& state) { step_benchmark<false>(state); }
 
 BENCHMARK(BM_Step)
@@ -52,6 +76,14 @@ BENCHMARK(BM_Step)
     ->Args({262144, 2})
     ->Args({1048576, 1})
     ->Args({1048576, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
+BENCHMARK(BM_SampledRun)
+    ->ArgNames({"every", "threads"})
+    ->Args({1, 2})
+    ->Args({10, 2})
+    ->Args({100, 2})
+    ->Args({100, 1})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0);
 BENCHMARK(BM_SingleStep)

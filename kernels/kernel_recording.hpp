@@ -2,10 +2,17 @@
 // compile time and passed at run time through one pointer (contact_kernel_dispatch.hpp).
 #pragma once
 
+#include <cstddef>
+
 #include "contact_observables.hpp"
 #include "contact_sample_buffer.hpp"
 
 namespace dstmd {
+
+/// Pairs per recording block. A hooked force evaluation records block by block, each block
+/// into its own buffer or sums, combined in block order afterwards: the results do not
+/// depend on how blocks are spread over threads. A multiple of every vector width.
+inline constexpr std::size_t kRecordingBlock = 512;
 
 enum class Recording {
   none,          ///< forces and history only (every plain step)

@@ -414,20 +414,20 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
            calibration_due(done) || progress_due(done);
   };
   for (std::int64_t done = 0; done < total;) {
+    // Steps up to the next one that is sampled or followed by an output, in one
+    // Simulation::run call, which fuses each step's last pass into the next step's first;
+    // a sampled step ends the call and is the hooked one.
     const std::int64_t next = sim->step_count() + 1;
-    if (sampled(next)) {
+    std::int64_t k = 1;
+    while (!sampled(next + k - 1) && done + k < total && !stop_after(next + k - 1, done + k)) ++k;
+    if (sampled(next + k - 1)) {
       observables_hook.reset();
-      sim->step(observables_hook);
+      sim->run(k, observables_hook);
       obs->write(observables_hook.finish(*sim));
-      ++done;
     } else {
-      // Plain steps up to the next one that is sampled or followed by an output: one
-      // Simulation::run call, which fuses each step's last pass into the next step's first.
-      std::int64_t k = 1;
-      while (done + k < total && !stop_after(next + k - 1, done + k) && !sampled(next + k)) ++k;
       sim->run(k);
-      done += k;
     }
+    done += k;
     const std::int64_t step = sim->step_count();
     if (dump && is_multiple(step, p.dump->every)) write_dump(step);
     if (p.checkpoint && (is_multiple(step, p.checkpoint->every) || step == last_step))

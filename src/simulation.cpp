@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <stdexcept>
 #include <utility>
 
@@ -27,7 +28,7 @@ void Simulation::setup() {
   search_.invalidate();
   displacement_valid_ = false;
   NoHook none;
-  evaluate_forces<false, false>(none);
+  evaluate_forces(none);
 }
 
 void Simulation::maybe_rebuild(std::int64_t geometry_step) {
@@ -128,7 +129,30 @@ void Simulation::kick_drift() {
   displacement_valid_ = reference;
 }
 
-void Simulation::run(std::int64_t steps) {
+void Simulation::compute_pair_records(bool update_history, BlockRecorder* recorder) {
+  const ShiftTable shifts = prepare_force_evaluation();
+  const ParticleView pv = particle_view();
+  const PairView pairs = list_.view();
+  const std::size_t npairs = list_.size();
+  const std::int64_t blocks =
+      static_cast<std::int64_t>((npairs + kRecordingBlock - 1) / kRecordingBlock);
+  const ContactKernelFn kernel =
+      recorder ? select_contact_kernel(settings_.kernel, update_history, recorder->recording())
+               : (update_history ? update_kernel_ : setup_kernel_);
+  if (recorder) recorder->begin(static_cast<std::size_t>(blocks), omp_get_max_threads());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t b = 0; b < blocks; ++b) {
+    const std::size_t begin = static_cast<std::size_t>(b) * kRecordingBlock;
+    const std::size_t end = std::min(begin + kRecordingBlock, npairs);
+    KernelRecording record;
+    if (recorder)
+      record = recorder->open(static_cast<std::size_t>(b), omp_get_thread_num(), end - begin);
+    kernel(pv, pairs, begin, end, shifts, settings_.law, settings_.dt, &record);
+    if (recorder) recorder->close(static_cast<std::size_t>(b));
+  }
+}
+
+void Simulation::run_streamed(std::int64_t steps, BlockRecorder* last) {
   if (steps <= 0) return;
   if (!forces_valid_) setup();
   ensure_owner_groups();
@@ -139,7 +163,7 @@ void Simulation::run(std::int64_t steps) {
   kick_drift();
   forces_valid_ = false;
   for (std::int64_t k = 0; k < steps; ++k) {
-    streamed_step(k + 1 < steps);
+    streamed_step(k + 1 < steps, k + 1 < steps ? nullptr : last);
     ++step_;
   }
   rows_current_ = false;
@@ -154,13 +178,16 @@ void Simulation::ensure_owner_groups() {
   schedule_stale_ = true;
 }
 
-void Simulation::streamed_step(bool open_next) {
+void Simulation::streamed_step(bool open_next, BlockRecorder* recorder) {
   const ShiftTable shifts = prepare_force_evaluation();
   Particles& p = particles_;
   const std::size_t n = p.size();
   const int threads = omp_get_max_threads();
   if (schedule_stale_ || schedule_.threads != threads || schedule_.particles != n) {
-    schedule_ = make_stream_schedule(list_, n, threads, stream_chunk(n, threads), 8);
+    // Kernel calls start at multiples of kRecordingBlock, so that a recording step's
+    // blocks are never split between calls (nor threads).
+    schedule_ =
+        make_stream_schedule(list_, n, threads, stream_chunk(n, threads), kRecordingBlock);
     schedule_stale_ = false;
   }
   const StreamSchedule& s = schedule_;
@@ -179,10 +206,27 @@ void Simulation::streamed_step(bool open_next) {
   std::vector<DisplacementMaxima>& maxima = chunk_maxima_;
   maxima.assign(chunks + static_cast<std::size_t>(threads), DisplacementMaxima{});
 
+  const ContactKernelFn record_kernel =
+      recorder ? select_contact_kernel(settings_.kernel, true, recorder->recording()) : nullptr;
+  if (recorder)
+    recorder->begin((list_.size() + kRecordingBlock - 1) / kRecordingBlock, threads);
+  // The kernel over pairs [begin, end) for planned thread t; when recording, block by
+  // block (begin is a block boundary: the schedule's pair ranges start at multiples).
+  auto kernel = [&](int t, std::size_t begin, std::size_t end) {
+    if (!recorder) {
+      update_kernel_(pv, pairs, begin, end, shifts, settings_.law, settings_.dt, nullptr);
+      return;
+    }
+    for (std::size_t b = begin; b < end; b += kRecordingBlock) {
+      const std::size_t block_end = std::min(b + kRecordingBlock, end);
+      KernelRecording record = recorder->open(b / kRecordingBlock, t, block_end - b);
+      record_kernel(pv, pairs, b, block_end, shifts, settings_.law, settings_.dt, &record);
+      recorder->close(b / kRecordingBlock);
+    }
+  };
   auto own_chunks = [&](int t) {
     for (std::size_t k = s.chunk_begin[t]; k < s.chunk_begin[t + 1]; ++k) {
-      update_kernel_(pv, pairs, s.pair_begin[k], s.pair_begin[k + 1], shifts, settings_.law,
-                     settings_.dt, nullptr);
+      kernel(t, s.pair_begin[k], s.pair_begin[k + 1]);
       for (std::size_t r = s.run_begin[k]; r < s.run_begin[k + 1]; ++r)
         particle_pass_(args, s.runs[r].begin, s.runs[r].end, maxima[k]);
     }

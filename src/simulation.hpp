@@ -68,6 +68,68 @@ struct observes_in_kernel<
     Hook, std::void_t<decltype(std::declval<Hook&>().begin_kernel_observation(std::size_t{}, 0))>>
     : std::true_type {};
 
+/// How a hooked force evaluation records, block by block (kRecordingBlock pairs): what the
+/// kernel records, and where each block writes. Simulation makes one from the hook
+/// (HookRecorder below); begin() comes after any list rebuild, open() / close() around
+/// each block's kernel call on the thread that runs it.
+class BlockRecorder {
+ public:
+  virtual Recording recording() const = 0;
+  virtual void begin(std::size_t blocks, int threads) = 0;
+  virtual KernelRecording open(std::size_t block, int thread, std::size_t pairs) = 0;
+  virtual void close(std::size_t block) = 0;
+
+ protected:
+  ~BlockRecorder() = default;
+};
+
+/// A hook that observes in the kernel gets the kernel's observations; any other hook gets
+/// every contact's sample, replayed in block order by finish().
+template <class Hook>
+class HookRecorder final : public BlockRecorder {
+ public:
+  HookRecorder(Hook& hook, std::vector<ContactSampleBuffer>& samples)
+      : hook_(hook), samples_(samples) {}
+  Recording recording() const override {
+    return kInKernel ? Recording::observations : Recording::samples;
+  }
+  void begin(std::size_t blocks, int threads) override {
+    blocks_ = blocks;
+    if constexpr (kInKernel) {
+      hook_.begin_kernel_observation(blocks, threads);
+    } else if (samples_.size() < blocks) {
+      samples_.resize(blocks);
+    }
+  }
+  KernelRecording open(std::size_t block, int thread, std::size_t pairs) override {
+    KernelRecording r;
+    if constexpr (kInKernel) {
+      r.observations = hook_.open_chunk(block, thread, pairs);
+    } else {
+      r.samples = &samples_[block];
+      r.samples->clear();
+    }
+    return r;
+  }
+  void close(std::size_t block) override {
+    if constexpr (kInKernel) hook_.close_chunk(block);
+  }
+  /// After the evaluation: the hook's results are complete.
+  void finish() {
+    if constexpr (kInKernel) {
+      hook_.end_kernel_observation();
+    } else {
+      for (std::size_t b = 0; b < blocks_; ++b) samples_[b].replay(hook_);
+    }
+  }
+
+ private:
+  static constexpr bool kInKernel = observes_in_kernel<Hook>::value;
+  Hook& hook_;
+  std::vector<ContactSampleBuffer>& samples_;
+  std::size_t blocks_ = 0;
+};
+
 class Simulation {
  public:
   /// The box gives Lx, Ly, the shear rate, dt and the offset s(n) of every step n; the run
@@ -80,23 +142,36 @@ class Simulation {
   void setup();
 
   /// One velocity-Verlet step. The hook sees every touching contact of this step's force
-  /// evaluation (positions of the new step, half-step velocities).
+  /// evaluation (positions of the new step, half-step velocities). Same as run(1, hook).
   template <class Hook>
-  void step(Hook& hook);
-  void step() {
-    NoHook none;
-    step(none);
+  void step(Hook& hook) {
+    run(1, hook);
   }
+  void step() { run(1); }
   /// `steps` plain steps (no hook): bitwise the same as calling step() that many times,
   /// each step streamed in one pass (stream_schedule.hpp).
-  void run(std::int64_t steps);
+  void run(std::int64_t steps) { run_streamed(steps, nullptr); }
+  /// `steps` steps of which the last is hooked: bitwise the same as run(steps - 1) then
+  /// step(hook), without the passes over memory that the break between them would cost
+  /// (the sampled step is streamed and fused with the steps before it).
+  template <class Hook>
+  void run(std::int64_t steps, Hook& hook) {
+    if constexpr (!Hook::enabled) {
+      run(steps);
+    } else {
+      if (steps <= 0) return;
+      HookRecorder<Hook> recorder(hook, samples_);
+      run_streamed(steps, &recorder);
+      recorder.finish();
+    }
+  }
 
   /// Re-evaluate forces at the current state without touching the history, with a hook
   /// (for analyses at the current step). The stored forces are overwritten with equal values
   /// only if the history needs no Coulomb reset; use with care inside a run.
   template <class Hook>
   void evaluate_forces_without_history_update(Hook& hook) {
-    evaluate_forces<false, false>(hook);
+    evaluate_forces(hook);
   }
 
   const Particles& particles() const { return particles_; }
@@ -149,13 +224,16 @@ class Simulation {
   void restore(Snapshot s);
 
  private:
-  /// Contact forces for the current positions. KickAfter: fuse the closing half kick into
-  /// the reduction pass (a time step); false for setup and analysis evaluations.
-  template <bool UpdateHistory, bool KickAfter, class Hook>
+  /// Contact forces for the current positions without a history update and without a
+  /// kick (LAMMPS's setup evaluation; analyses at the current state). Steps go through
+  /// run_streamed().
+  template <class Hook>
   void evaluate_forces(Hook& hook);
-  /// Rebuild if due, then the contact kernel over all pairs: the per-pair records.
-  template <bool UpdateHistory, class Hook>
-  void compute_pair_records(Hook& hook);
+  /// Rebuild if due, then the contact kernel over all pairs: the per-pair records, and
+  /// with a recorder the hook's recording, block by block.
+  void compute_pair_records(bool update_history, BlockRecorder* recorder);
+  /// `steps` streamed steps; the last one records through `last` if not null.
+  void run_streamed(std::int64_t steps, BlockRecorder* last);
   void maybe_rebuild(std::int64_t geometry_step);
   /// Before the kernel runs: rebuild if due, refresh stale rows; the image shifts of the
   /// geometry (that of step n for the evaluation made during step n + 1).
@@ -170,8 +248,9 @@ class Simulation {
   void reduce(bool kick_after);
   void refresh_kinematic_rows();
   /// One step of run(): rebuild if due, then kernel + reduction + closing kick, and if
-  /// open_next the next step's opening kick + drift + rows, streamed chunk by chunk.
-  void streamed_step(bool open_next);
+  /// open_next the next step's opening kick + drift + rows, streamed chunk by chunk; the
+  /// kernel records through `recorder` if not null.
+  void streamed_step(bool open_next, BlockRecorder* recorder);
   /// Regroup the list by owner if it is not (after restore() or mutable access).
   void ensure_owner_groups();
 
@@ -189,7 +268,7 @@ class Simulation {
   // kick_drift() and, when stale, before a force evaluation.
   aligned_vector<double> kinematic_rows_;
   bool rows_current_ = false;  ///< rows match the arrays; cleared after every evaluation
-  std::vector<ContactSampleBuffer> samples_;  ///< one per kernel chunk, at sampling steps
+  std::vector<ContactSampleBuffer> samples_;  ///< one per recording block, at sampling steps
   bool list_grouped_ = true;    ///< list_ known to be grouped by owner
   bool schedule_stale_ = true;   ///< list_ changed since schedule_ was made
   StreamSchedule schedule_;      ///< of list_, for schedule_.threads threads
@@ -201,65 +280,18 @@ class Simulation {
 
 // ---------------------------------------------------------------------------------------
 
-template <bool UpdateHistory, bool KickAfter, class Hook>
+template <class Hook>
 void Simulation::evaluate_forces(Hook& hook) {
-  compute_pair_records<UpdateHistory>(hook);
-  reduce(KickAfter);
+  if constexpr (Hook::enabled) {
+    HookRecorder<Hook> recorder(hook, samples_);
+    compute_pair_records(false, &recorder);
+    recorder.finish();
+  } else {
+    compute_pair_records(false, nullptr);
+  }
+  reduce(false);
   rows_current_ = false;  // the kick changed v; and callers may edit the particles next
   forces_valid_ = true;
-}
-
-template <bool UpdateHistory, class Hook>
-void Simulation::compute_pair_records(Hook& hook) {
-  const ShiftTable shifts = prepare_force_evaluation();
-  const ParticleView pv = particle_view();
-  const PairView pairs = list_.view();
-  const std::size_t npairs = list_.size();
-  constexpr std::size_t kChunk = 512;  // a multiple of every vector width
-  const std::int64_t chunks = static_cast<std::int64_t>((npairs + kChunk - 1) / kChunk);
-  // At a sampling step the same kernel arithmetic also records, per 512-pair chunk: the
-  // observations of a hook that observes in the kernel (its sums and power records), or
-  // else every contact's sample, replayed into the hook in chunk order. Either way the
-  // result does not depend on the thread count.
-  constexpr bool in_kernel = Hook::enabled && observes_in_kernel<Hook>::value;
-  constexpr Recording recording = !Hook::enabled ? Recording::none
-                                  : in_kernel    ? Recording::observations
-                                                 : Recording::samples;
-  const ContactKernelFn kernel =
-      recording != Recording::none ? select_contact_kernel(settings_.kernel, UpdateHistory, recording)
-                                   : (UpdateHistory ? update_kernel_ : setup_kernel_);
-  if (recording == Recording::samples && samples_.size() < static_cast<std::size_t>(chunks))
-    samples_.resize(chunks);
-  if constexpr (in_kernel)
-    hook.begin_kernel_observation(static_cast<std::size_t>(chunks), omp_get_max_threads());
-#pragma omp parallel for schedule(static)
-  for (std::int64_t b = 0; b < chunks; ++b) {
-    const std::size_t begin = static_cast<std::size_t>(b) * kChunk;
-    const std::size_t end = begin + kChunk < npairs ? begin + kChunk : npairs;
-    KernelRecording record;
-    if constexpr (recording == Recording::samples) {
-      record.samples = &samples_[b];
-      record.samples->clear();
-    }
-    if constexpr (in_kernel)
-      record.observations =
-          hook.open_chunk(static_cast<std::size_t>(b), omp_get_thread_num(), end - begin);
-    kernel(pv, pairs, begin, end, shifts, settings_.law, settings_.dt, &record);
-    if constexpr (in_kernel) hook.close_chunk(static_cast<std::size_t>(b));
-  }
-  if constexpr (in_kernel) {
-    hook.end_kernel_observation();
-  } else if constexpr (Hook::enabled) {
-    for (std::int64_t b = 0; b < chunks; ++b) samples_[b].replay(hook);
-  }
-}
-
-template <class Hook>
-void Simulation::step(Hook& hook) {
-  if (!forces_valid_) setup();
-  kick_drift();
-  evaluate_forces<true, true>(hook);
-  ++step_;
 }
 
 }  // namespace dstmd

@@ -356,6 +356,45 @@ TEST_P(HooksDoNotChangeTheTrajectory, HookedStepsEveryTenStepsVersusNoHook) {
   EXPECT_TRUE(same_bits(la.history_y, lb.history_y, la.size()));
 }
 
+TEST_P(HooksDoNotChangeTheTrajectory, RunEndingInAHookedStepIsRunThenHookedStep) {
+  // run(k, hook) streams the hooked step with the k - 1 before it; the state and the
+  // observables must be those of run(k - 1) followed by step(hook), for both recordings.
+  const KernelIsa kernel = GetParam();
+  if (!isa_available(kernel)) GTEST_SKIP() << isa_name(kernel) << " not available";
+  Simulation fused(dense_scene().particles, shear_box(), shear_settings(kernel));
+  Simulation split(dense_scene().particles, shear_box(), shear_settings(kernel));
+  const std::size_t n = fused.particles().size();
+  const double vb = fused.box().boundary_velocity(), dt = fused.settings().dt;
+  for (int round = 0; round < 6; ++round) {
+    const std::int64_t k = 7 + 11 * round;  // through several list rebuilds
+    GlobalObservablesHook a(n, vb, dt), b(n, vb, dt);
+    ParticleStressHook pa(n), pb(n);
+    if (round % 2 == 0) {
+      fused.run(k, a);
+      split.run(k - 1);
+      split.step(b);
+    } else {
+      CompositeHook ca(a, pa), cb(b, pb);
+      fused.run(k, ca);
+      split.run(k - 1);
+      split.step(cb);
+      EXPECT_EQ(pa.finish(fused).mean_torque, pb.finish(split).mean_torque);
+    }
+    const std::vector<double> va = observable_values(a.finish(fused));
+    const std::vector<double> vb_ = observable_values(b.finish(split));
+    EXPECT_EQ(std::memcmp(va.data(), vb_.data(), va.size() * sizeof(double)), 0) << round;
+    ASSERT_EQ(fused.step_count(), split.step_count());
+    const Particles& p = fused.particles();
+    const Particles& q = split.particles();
+    EXPECT_TRUE(same_bits(p.x, q.x, n));
+    EXPECT_TRUE(same_bits(p.vx, q.vx, n));
+    EXPECT_TRUE(same_bits(p.omega, q.omega, n));
+    EXPECT_TRUE(same_bits(p.fx, q.fx, n));
+    EXPECT_TRUE(same_bits(p.torque, q.torque, n));
+  }
+  EXPECT_GT(fused.neighbour_search().builds(), 2);
+}
+
 INSTANTIATE_TEST_SUITE_P(Kernels, HooksDoNotChangeTheTrajectory,
                          ::testing::Values(KernelIsa::automatic, KernelIsa::reference),
                          [](const ::testing::TestParamInfo<KernelIsa>& info) {
