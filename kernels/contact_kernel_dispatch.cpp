@@ -61,15 +61,16 @@ KernelIsa parse_isa(const std::string& name) {
 }
 
 ContactKernelFn select_contact_kernel(KernelIsa isa, bool update, Recording recording) {
-#define DSTMD_PICK(name)                                                                    \
-  switch (recording) {                                                                      \
-    case Recording::samples:                                                                \
-      return update ? contact_kernel_##name##_update_record : contact_kernel_##name##_setup_record; \
-    case Recording::observations:                                                           \
-      return update ? contact_kernel_##name##_update_observe                               \
-                    : contact_kernel_##name##_setup_observe;                                \
-    default:                                                                                \
-      return update ? contact_kernel_##name##_update : contact_kernel_##name##_setup;      \
+#define DSTMD_PICK(name)                                                                  \
+  switch (recording) {                                                                    \
+    case Recording::samples:                                                              \
+      return update ? contact_kernel_##name##_update_record                              \
+                    : contact_kernel_##name##_setup_record;                               \
+    case Recording::observations:                                                         \
+      return update ? contact_kernel_##name##_update_observe                             \
+                    : contact_kernel_##name##_setup_observe;                              \
+    default:                                                                              \
+      return update ? contact_kernel_##name##_update : contact_kernel_##name##_setup;    \
   }
   switch (resolve_isa(isa)) {
     case KernelIsa::avx512: DSTMD_PICK(avx512);

@@ -37,7 +37,14 @@ void GlobalObservablesHook::contact(const ContactSample& s) {
   observe_contact(s, image_vx, total_, serial_records_);
 }
 
+void GlobalObservablesHook::ensure_fresh() const {
+  if (used_chunks_ != 0 || serial_records_.size != 0 || total_.contacts != 0)
+    throw std::logic_error(
+        "GlobalObservablesHook: one force evaluation per sample; call reset() before the next");
+}
+
 void GlobalObservablesHook::begin_kernel_observation(std::size_t chunks, int threads) {
+  ensure_fresh();
   if (chunk_sums_.size() < chunks) {
     chunk_sums_.resize(chunks);
     chunk_segments_.resize(chunks);
@@ -153,10 +160,12 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   g.pressure_kinetic = -0.5 * (g.stress_kinetic.xx + g.stress_kinetic.yy);
   g.pressure = g.pressure_normal + g.pressure_tangential + g.pressure_kinetic;
 
-  // The power records in pair order: the serial ones first, then the chunks in order. Each
-  // chunk's records are read by the thread that ran its kernel (same static schedule).
+  // The power records in pair order: the serial ones first, then the blocks in order, each
+  // block's mostly read by the thread that ran its kernel (the static split of the blocks
+  // is close to that of the evaluation).
   std::vector<Segment> segments;
-  if (serial_records_.size > 0) segments.push_back(Segment{&serial_records_, 0, serial_records_.size});
+  if (serial_records_.size > 0)
+    segments.push_back(Segment{&serial_records_, 0, serial_records_.size});
   segments.insert(segments.end(), chunk_segments_.begin(),
                   chunk_segments_.begin() + static_cast<std::ptrdiff_t>(used_chunks_));
   const VerletList& list = sim.verlet_list();
@@ -178,7 +187,8 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   std::vector<PowerSums> power(segments.size());
   const std::int64_t nseg = static_cast<std::int64_t>(segments.size());
   const int threads = omp_get_max_threads();
-  if (counts_.size() < static_cast<std::size_t>(threads)) counts_.resize(static_cast<std::size_t>(threads));
+  if (counts_.size() < static_cast<std::size_t>(threads))
+    counts_.resize(static_cast<std::size_t>(threads));
   std::int64_t carriers = 0, carrier_contacts = 0;
   const std::int64_t ni = static_cast<std::int64_t>(n);
   int team = 1;
@@ -221,7 +231,8 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
 #pragma omp for schedule(static) reduction(+ : carriers, carrier_contacts)
     for (std::int64_t a = 0; a < ni; ++a) {
       std::int64_t z = 0;
-      for (int t = 0; t < team; ++t) z += counts_[static_cast<std::size_t>(t)][static_cast<std::size_t>(a)];
+      for (int t = 0; t < team; ++t)
+        z += counts_[static_cast<std::size_t>(t)][static_cast<std::size_t>(a)];
       if (z >= 2) {
         ++carriers;
         carrier_contacts += z;
@@ -248,7 +259,8 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   g.dissipation_normal = total_power.dn;
   g.dissipation_tangential = total_power.dt;
   g.tangential_spring_energy_change = c.spring_change - c.discarded;
-  g.dissipation_sliding = -total_power.wt - g.tangential_spring_energy_change / dt_step_ - total_power.dt;
+  g.dissipation_sliding =
+      -total_power.wt - g.tangential_spring_energy_change / dt_step_ - total_power.dt;
   g.torque_mean = n > 0 ? ps.torque / static_cast<double>(n) : 0.0;
   return g;
 }

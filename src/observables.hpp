@@ -63,6 +63,8 @@ const std::vector<std::string>& observable_columns();
 ///   chunk sums are added in chunk order, so the result is the same for any thread count;
 /// - one sample at a time (contact(), separation()), e.g. inside a CompositeHook.
 /// Both give the same observables up to rounding (the vector kernels sum lane-wise).
+/// A hook describes one force evaluation: reset() it before the next (observing a second
+/// evaluation in the kernel without reset() throws std::logic_error).
 class GlobalObservablesHook {
  public:
   static constexpr bool enabled = true;
@@ -77,6 +79,7 @@ class GlobalObservablesHook {
   // In-kernel observation (observes_in_kernel, simulation.hpp). open_chunk() is called on
   // the thread that runs the chunk's kernel, with the chunk's pair count, and gives the
   // kernel its destination; close_chunk() after the kernel.
+  void ensure_fresh() const;  ///< throws std::logic_error if it holds an evaluation
   void begin_kernel_observation(std::size_t chunks, int threads);
   ObservationTarget open_chunk(std::size_t chunk, int thread, std::size_t pairs);
   void close_chunk(std::size_t chunk);

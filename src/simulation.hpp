@@ -56,6 +56,7 @@ ParticlePassArgs particle_pass_args(Particles& p, const VerletList& list, double
 /// A hook "observes in the kernel" when the recording kernel can write its measurements
 /// directly (Recording::observations, kernels/contact_observables.hpp) instead of a sample
 /// per contact. It provides, besides contact(s) / separation(s):
+///   void ensure_fresh() const;  // throws if it cannot take an evaluation (before any work)
 ///   void begin_kernel_observation(std::size_t chunks, int threads);   // serial, before
 ///   ObservationTarget open_chunk(std::size_t chunk, int thread, std::size_t pairs);
 ///   void close_chunk(std::size_t chunk);            // concurrent across chunks, per thread
@@ -89,7 +90,9 @@ template <class Hook>
 class HookRecorder final : public BlockRecorder {
  public:
   HookRecorder(Hook& hook, std::vector<ContactSampleBuffer>& samples)
-      : hook_(hook), samples_(samples) {}
+      : hook_(hook), samples_(samples) {
+    if constexpr (kInKernel) hook_.ensure_fresh();  // before the step changes anything
+  }
   Recording recording() const override {
     return kInKernel ? Recording::observations : Recording::samples;
   }

@@ -291,6 +291,24 @@ TEST(GlobalObservablesHook, FinishRejectsAnotherParticleCount) {
   EXPECT_THROW(wrong.finish(sim), std::invalid_argument);
 }
 
+TEST(GlobalObservablesHook, SecondEvaluationWithoutResetIsRejected) {
+  Simulation sim(dense_scene().particles, shear_box(), shear_settings());
+  GlobalObservablesHook hook(sim.particles().size(), sim.box().boundary_velocity(),
+                             sim.settings().dt);
+  sim.step(hook);
+  const GlobalObservables first = hook.finish(sim);
+  EXPECT_GT(first.contacts, 0);
+  const std::int64_t step = sim.step_count();
+  const double x0 = sim.particles().x[0];
+  EXPECT_THROW(sim.step(hook), std::logic_error);
+  EXPECT_EQ(sim.step_count(), step);  // rejected before the step changed anything
+  EXPECT_EQ(sim.particles().x[0], x0);
+  EXPECT_TRUE(sim.forces_valid());
+  hook.reset();
+  sim.step(hook);
+  EXPECT_GT(hook.finish(sim).contacts, 0);
+}
+
 TEST(ParticleStress, FinishRejectsAnotherParticleCount) {
   Simulation sim(dense_scene().particles, shear_box(), shear_settings());
   ParticleStressHook wrong(sim.particles().size() + 1);
