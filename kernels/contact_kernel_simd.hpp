@@ -237,8 +237,8 @@ void contact_forces_simd(const ParticleView& p, const PairView& pairs, std::size
   const bool weighted = law.mass_weighted_damping;
   ContactSampleBuffer* samples = Record ? recording->samples : nullptr;
   ObservationLanes<A> observed;
-  PowerRecords dummy_records;  // never written: Observe is false when it is used
-  PowerRecordCursor power_records(Observe ? *recording->observations.records : dummy_records);
+  PowerRecordCursor power_records =
+      Observe ? PowerRecordCursor(*recording->observations.records) : PowerRecordCursor{};
   const std::size_t first_record = power_records.size;
 
   // begin is a multiple of W (callers split work in chunks of 512 pairs); the last batch

@@ -13,6 +13,10 @@ namespace dstmd {
 /// into its own buffer or sums, combined in block order afterwards: the results do not
 /// depend on how blocks are spread over threads. A multiple of every vector width.
 inline constexpr std::size_t kRecordingBlock = 512;
+/// Recording blocks of a list of `pairs` pairs (the last may be partial).
+inline std::size_t recording_blocks(std::size_t pairs) {
+  return (pairs + kRecordingBlock - 1) / kRecordingBlock;
+}
 
 enum class Recording {
   none,          ///< forces and history only (every plain step)

@@ -63,9 +63,10 @@ struct PowerLanes {
 /// count in registers for the whole kernel call (through the PowerRecords they would be
 /// reloaded after every store, which may alias them), written back by close().
 struct PowerRecordCursor {
-  std::int64_t* pair;
-  double* field[7];  ///< nx, ny, normal_damping, ftx, fty, damp_tx, damp_ty
-  std::size_t size;
+  std::int64_t* pair = nullptr;
+  double* field[7] = {};  ///< nx, ny, normal_damping, ftx, fty, damp_tx, damp_ty
+  std::size_t size = 0;
+  PowerRecordCursor() = default;  ///< for kernels that do not observe (never written)
   explicit PowerRecordCursor(PowerRecords& r)
       : pair(r.pair.data()),
         field{r.nx.data(), r.ny.data(), r.normal_damping.data(), r.ftx.data(), r.fty.data(),

@@ -74,6 +74,32 @@ std::size_t stream_chunk(std::size_t n, int threads) {
 std::size_t chunk_end(std::int64_t b, std::int64_t n) {
   return static_cast<std::size_t>(b + kChunkParticles < n ? b + kChunkParticles : n);
 }
+
+/// One force evaluation's kernel calls: the plain kernel, or with a recorder the recording
+/// kernel block by block (ranges then start at block boundaries), each block opened and
+/// closed on the thread that runs it.
+struct KernelCalls {
+  ContactKernelFn kernel;
+  BlockRecorder* recorder;
+  ParticleView particles;
+  PairView pairs;
+  const ShiftTable* shifts;
+  const EngineSettings* settings;
+  /// Pairs [begin, end) for (planned) thread `thread`.
+  void operator()(int thread, std::size_t begin, std::size_t end) const {
+    const ContactLaw& law = settings->law;
+    if (!recorder) {
+      kernel(particles, pairs, begin, end, *shifts, law, settings->dt, nullptr);
+      return;
+    }
+    for (std::size_t b = begin; b < end; b += kRecordingBlock) {
+      const std::size_t block_end = std::min(b + kRecordingBlock, end);
+      KernelRecording record = recorder->open(b / kRecordingBlock, thread, block_end - b);
+      kernel(particles, pairs, b, block_end, *shifts, law, settings->dt, &record);
+      recorder->close(b / kRecordingBlock);
+    }
+  }
+};
 }  // namespace
 
 ParticlePassArgs particle_pass_args(Particles& p, const VerletList& list, double* rows,
@@ -129,26 +155,20 @@ void Simulation::kick_drift() {
   displacement_valid_ = reference;
 }
 
-void Simulation::compute_pair_records(bool update_history, BlockRecorder* recorder) {
+void Simulation::compute_pair_records(BlockRecorder* recorder) {
   const ShiftTable shifts = prepare_force_evaluation();
-  const ParticleView pv = particle_view();
-  const PairView pairs = list_.view();
   const std::size_t npairs = list_.size();
-  const std::int64_t blocks =
-      static_cast<std::int64_t>((npairs + kRecordingBlock - 1) / kRecordingBlock);
+  const std::size_t blocks = recording_blocks(npairs);
   const ContactKernelFn kernel =
-      recorder ? select_contact_kernel(settings_.kernel, update_history, recorder->recording())
-               : (update_history ? update_kernel_ : setup_kernel_);
-  if (recorder) recorder->begin(static_cast<std::size_t>(blocks), omp_get_max_threads());
+      recorder ? select_contact_kernel(settings_.kernel, false, recorder->recording())
+               : setup_kernel_;
+  if (recorder) recorder->begin(blocks, omp_get_max_threads());
+  const KernelCalls calls{kernel, recorder, particle_view(), list_.view(), &shifts, &settings_};
+  const std::int64_t nblocks = static_cast<std::int64_t>(blocks);
 #pragma omp parallel for schedule(static)
-  for (std::int64_t b = 0; b < blocks; ++b) {
+  for (std::int64_t b = 0; b < nblocks; ++b) {
     const std::size_t begin = static_cast<std::size_t>(b) * kRecordingBlock;
-    const std::size_t end = std::min(begin + kRecordingBlock, npairs);
-    KernelRecording record;
-    if (recorder)
-      record = recorder->open(static_cast<std::size_t>(b), omp_get_thread_num(), end - begin);
-    kernel(pv, pairs, begin, end, shifts, settings_.law, settings_.dt, &record);
-    if (recorder) recorder->close(static_cast<std::size_t>(b));
+    calls(omp_get_thread_num(), begin, std::min(begin + kRecordingBlock, npairs));
   }
 }
 
@@ -193,8 +213,6 @@ void Simulation::streamed_step(bool open_next, BlockRecorder* recorder) {
   const StreamSchedule& s = schedule_;
   const std::size_t chunks = s.chunks();
 
-  const ParticleView pv = particle_view();
-  const PairView pairs = list_.view();
   ParticlePassArgs args = particle_pass_args(p, list_, kinematic_rows_.data(), settings_);
   args.reduce = true;
   args.kick_after_reduce = true;
@@ -206,27 +224,15 @@ void Simulation::streamed_step(bool open_next, BlockRecorder* recorder) {
   std::vector<DisplacementMaxima>& maxima = chunk_maxima_;
   maxima.assign(chunks + static_cast<std::size_t>(threads), DisplacementMaxima{});
 
-  const ContactKernelFn record_kernel =
-      recorder ? select_contact_kernel(settings_.kernel, true, recorder->recording()) : nullptr;
-  if (recorder)
-    recorder->begin((list_.size() + kRecordingBlock - 1) / kRecordingBlock, threads);
-  // The kernel over pairs [begin, end) for planned thread t; when recording, block by
-  // block (begin is a block boundary: the schedule's pair ranges start at multiples).
-  auto kernel = [&](int t, std::size_t begin, std::size_t end) {
-    if (!recorder) {
-      update_kernel_(pv, pairs, begin, end, shifts, settings_.law, settings_.dt, nullptr);
-      return;
-    }
-    for (std::size_t b = begin; b < end; b += kRecordingBlock) {
-      const std::size_t block_end = std::min(b + kRecordingBlock, end);
-      KernelRecording record = recorder->open(b / kRecordingBlock, t, block_end - b);
-      record_kernel(pv, pairs, b, block_end, shifts, settings_.law, settings_.dt, &record);
-      recorder->close(b / kRecordingBlock);
-    }
-  };
+  const ContactKernelFn kernel =
+      recorder ? select_contact_kernel(settings_.kernel, true, recorder->recording())
+               : update_kernel_;
+  if (recorder) recorder->begin(recording_blocks(list_.size()), threads);
+  // The schedule's pair ranges start at block boundaries (made with kRecordingBlock).
+  const KernelCalls calls{kernel, recorder, particle_view(), list_.view(), &shifts, &settings_};
   auto own_chunks = [&](int t) {
     for (std::size_t k = s.chunk_begin[t]; k < s.chunk_begin[t + 1]; ++k) {
-      kernel(t, s.pair_begin[k], s.pair_begin[k + 1]);
+      calls(t, s.pair_begin[k], s.pair_begin[k + 1]);
       for (std::size_t r = s.run_begin[k]; r < s.run_begin[k + 1]; ++r)
         particle_pass_(args, s.runs[r].begin, s.runs[r].end, maxima[k]);
     }
@@ -272,12 +278,12 @@ void Simulation::refresh_kinematic_rows() {
   }
 }
 
-void Simulation::reduce(bool kick_after) {
+void Simulation::reduce() {
   const std::int64_t n = static_cast<std::int64_t>(particles_.size());
   const std::int64_t chunks = (n + kChunkParticles - 1) / kChunkParticles;
   ParticlePassArgs args = particle_pass_args(particles_, list_, kinematic_rows_.data(), settings_);
   args.reduce = true;
-  args.kick_after_reduce = kick_after;
+  args.kick_after_reduce = false;
   args.open = false;
 #pragma omp parallel for schedule(static)
   for (std::int64_t k = 0; k < chunks; ++k) {

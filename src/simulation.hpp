@@ -232,9 +232,9 @@ class Simulation {
   /// run_streamed().
   template <class Hook>
   void evaluate_forces(Hook& hook);
-  /// Rebuild if due, then the contact kernel over all pairs: the per-pair records, and
-  /// with a recorder the hook's recording, block by block.
-  void compute_pair_records(bool update_history, BlockRecorder* recorder);
+  /// Rebuild if due, then the setup kernel (no history update) over all pairs: the per-pair
+  /// records, and with a recorder the hook's recording, block by block.
+  void compute_pair_records(BlockRecorder* recorder);
   /// `steps` streamed steps; the last one records through `last` if not null.
   void run_streamed(std::int64_t steps, BlockRecorder* last);
   void maybe_rebuild(std::int64_t geometry_step);
@@ -248,7 +248,8 @@ class Simulation {
   /// build at `geometry_step`; false (no measurement) if there is no build for these
   /// particles.
   bool set_skin_reference(ParticlePassArgs& args, std::int64_t geometry_step) const;
-  void reduce(bool kick_after);
+  /// The per-particle reduction of the records, without a kick (evaluate_forces).
+  void reduce();
   void refresh_kinematic_rows();
   /// One step of run(): rebuild if due, then kernel + reduction + closing kick, and if
   /// open_next the next step's opening kick + drift + rows, streamed chunk by chunk; the
@@ -287,12 +288,12 @@ template <class Hook>
 void Simulation::evaluate_forces(Hook& hook) {
   if constexpr (Hook::enabled) {
     HookRecorder<Hook> recorder(hook, samples_);
-    compute_pair_records(false, &recorder);
+    compute_pair_records(&recorder);
     recorder.finish();
   } else {
-    compute_pair_records(false, nullptr);
+    compute_pair_records(nullptr);
   }
-  reduce(false);
+  reduce();
   rows_current_ = false;  // the kick changed v; and callers may edit the particles next
   forces_valid_ = true;
 }
