@@ -4,3 +4,7 @@ foreach(src ${DSTMD_BENCH_SOURCES})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE dstmd_lib benchmark::benchmark)
 endforeach()
+
+# Accuracy against the time step (not a timing benchmark): tables for RESULTS.md.
+add_executable(accuracy_vs_dt accuracy_vs_dt.cpp)
+target_link_libraries(accuracy_vs_dt PRIVATE dstmd_lib)

@@ -1,21 +1,31 @@
 #include "neighbour_search.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <utility>
 
 #include "shift_table.hpp"
 #include "small_sort.hpp"
+#include "time_step_stability.hpp"
 
 namespace dstmd {
 
 NeighbourSearch::WrapResult wrap_into_primary_cell(Particles& p, const LeesEdwardsBox& box,
-                                                   double offset) {
+                                                   double offset, std::int64_t step) {
   const double lx = box.lx(), ly = box.ly(), vb = box.boundary_velocity();
   NeighbourSearch::WrapResult result;
   for (std::size_t a = 0; a < p.size(); ++a) {
     const double vx_before = p.vx[a];
-    // A particle may be up to a skin outside; loops handle any distance.
+    // A particle of a physical trajectory is at most a skin and a strain's worth outside
+    // (data files: a few boxes); far away it is a blown-up integration, and there the loops
+    // below would not end (y - Ly == y once |y| >> Ly).
+    if (!(std::fabs(p.y[a]) < kFarCells * ly) || !(std::fabs(p.x[a]) < kFarCells * lx))
+      throw NumericalInstability(
+          step, fmt::format("particle id {} is at ({:g}, {:g}), not within {:g} box lengths "
+                            "of the primary cell [0, {:g}) x [0, {:g})",
+                            p.id[a], p.x[a], p.y[a], kFarCells, lx, ly));
     while (p.y[a] >= ly) {
       p.y[a] -= ly;
       p.x[a] -= offset;
@@ -45,7 +55,7 @@ NeighbourSearch::WrapResult wrap_into_primary_cell(Particles& p, const LeesEdwar
 }
 
 NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdwardsBox& box,
-                                      std::int64_t geometry_step, VerletList& list) {
+                                                     std::int64_t geometry_step, VerletList& list) {
   const std::size_t n = p.size();
   const std::int64_t ni = static_cast<std::int64_t>(n);
   double max_radius = 0.0;
@@ -54,7 +64,8 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
   state_.max_radius = max_radius;
   const double max_cutoff = 2.0 * state_.max_radius + settings_.skin;
   const bool use_grid = CellGrid::fits(box, max_cutoff);
-  const bool resort = use_grid && settings_.sort_every > 0 && state_.builds % settings_.sort_every == 0;
+  const bool resort =
+      use_grid && settings_.sort_every > 0 && state_.builds % settings_.sort_every == 0;
 
   // 1. Keep the histories of the old list. Particles keep their indices unless re-sorted:
   // then the old list itself is the record (merged per particle below, no hashing);
@@ -75,7 +86,7 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
 
   // 2. Wrap with the offset of this geometry, 3. bin (and re-sort if due).
   const double offset = box.offset(geometry_step);
-  const WrapResult wrapped = wrap_into_primary_cell(p, box, offset);
+  const WrapResult wrapped = wrap_into_primary_cell(p, box, offset, geometry_step);
   if (use_grid) {
     grid_.bin(p.x.data(), p.y.data(), n, box, max_cutoff);
     if (resort) {
@@ -120,9 +131,9 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
 #pragma omp parallel for schedule(static)
   for (std::int64_t a = 0; a < ni; ++a)
     small_sort(sorted_.begin() + group[a], sorted_.begin() + group[a + 1],
-              [&](const CandidatePair& u, const CandidatePair& v) {
-                return std::pair(p.id[partner(u)], u.shift) < std::pair(p.id[partner(v)], v.shift);
-              });
+               [&](const CandidatePair& u, const CandidatePair& v) {
+                 return std::pair(p.id[partner(u)], u.shift) < std::pair(p.id[partner(v)], v.shift);
+               });
   list.resize(sorted_.size());
   const std::int64_t np = static_cast<std::int64_t>(sorted_.size());
 #pragma omp parallel for schedule(static)
@@ -206,8 +217,7 @@ void NeighbourSearch::key_histories(const Particles& p, const VerletList& list) 
   history_map_.clear_and_reserve(nonzero);
   for (std::size_t c = 0; c < list.size(); ++c)
     if (list.history_x[c] != 0.0 || list.history_y[c] != 0.0)
-      history_map_.insert(p.id[list.i[c]], p.id[list.j[c]],
-                          {list.history_x[c], list.history_y[c]});
+      history_map_.insert(p.id[list.i[c]], p.id[list.j[c]], {list.history_x[c], list.history_y[c]});
 }
 
 void NeighbourSearch::keep_histories_by_id(const Particles& p, const VerletList& list) {
@@ -247,8 +257,16 @@ bool NeighbourSearch::needs_rebuild(const DisplacementMaxima& m, const LeesEdwar
   if (!state_.built || settings_.rebuild_every_step) return true;
   const double gamma = strain_since_build(box, geometry_step);
   const double max_cutoff = 2.0 * state_.max_radius + settings_.skin;
-  return std::sqrt(m.first) + std::sqrt(m.second) + std::fabs(gamma) * max_cutoff >=
-         settings_.skin;
+  // The list is checked every step, so a particle can only get this far by moving more
+  // than half a box side minus a skin in one step: no force field of this model does that.
+  const double half_side = 0.5 * std::fmin(box.lx(), box.ly());
+  if (!(std::sqrt(m.first) < half_side))
+    throw NumericalInstability(
+        geometry_step,
+        fmt::format("a particle moved {:g} relative to the shear flow since the last neighbour "
+                    "list build, more than half the box side ({:g})",
+                    std::sqrt(m.first), half_side));
+  return std::sqrt(m.first) + std::sqrt(m.second) + std::fabs(gamma) * max_cutoff >= settings_.skin;
 }
 
 }  // namespace dstmd

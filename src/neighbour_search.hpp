@@ -16,9 +16,9 @@
 namespace dstmd {
 
 struct NeighbourSettings {
-  double skin = 0.2;               ///< list cutoff is R_i + R_j + skin
+  double skin = 0.2;                ///< list cutoff is R_i + R_j + skin
   bool rebuild_every_step = false;  ///< for tests: rebuild at every force evaluation
-  int sort_every = 0;              ///< re-sort particles by cell every n-th rebuild (0: never)
+  int sort_every = 0;               ///< re-sort particles by cell every n-th rebuild (0: never)
 };
 
 class NeighbourSearch {
@@ -35,7 +35,7 @@ class NeighbourSearch {
     double kinetic_energy_change = 0.0;  ///< lab-frame KE jump from the vx shifts
   };
   WrapResult rebuild(Particles& p, const LeesEdwardsBox& box, std::int64_t geometry_step,
-                       VerletList& list);
+                     VerletList& list);
 
   /// True if some pair not in the list may have come into contact, or the list was never
   /// built. Skin consumption is measured relative to the affine shear flow, plus the
@@ -73,7 +73,7 @@ class NeighbourSearch {
   struct BuildState {
     bool built = false;
     std::int64_t builds = 0;
-    double offset = 0.0;      ///< offset of the geometry the list was built for
+    double offset = 0.0;  ///< offset of the geometry the list was built for
     double max_radius = 0.0;
     aligned_vector<double> x, y;  ///< positions at the build, after wrapping
   };
@@ -111,7 +111,10 @@ class NeighbourSearch {
 };
 
 /// Wrap every particle into [0, Lx) x [0, Ly): across y the Lees–Edwards image rule
-/// (x -/+ s, vx -/+ rate Ly), then x modulo Lx.
-NeighbourSearch::WrapResult wrap_into_primary_cell(Particles& p, const LeesEdwardsBox& box, double offset);
+/// (x -/+ s, vx -/+ rate Ly), then x modulo Lx. Throws NumericalInstability (naming `step`)
+/// for a particle that is not finite or not within kFarCells box lengths of the cell.
+inline constexpr double kFarCells = 1024.0;
+NeighbourSearch::WrapResult wrap_into_primary_cell(Particles& p, const LeesEdwardsBox& box,
+                                                   double offset, std::int64_t step);
 
 }  // namespace dstmd

@@ -197,7 +197,7 @@ Packing prepare_packing(const PackingSpec& spec, const ContactLaw& law, double d
   std::sort(by_id.begin(), by_id.end(),
             [&](std::uint32_t a, std::uint32_t b) { return q.id[a] < q.id[b]; });
   q.permute(by_id);
-  wrap_into_primary_cell(q, sim.box(), 0.0);
+  wrap_into_primary_cell(q, sim.box(), 0.0, sim.step_count());
   for (std::size_t a = 0; a < q.size(); ++a) {
     q.vx[a] = q.vy[a] = q.omega[a] = 0.0;
     q.fx[a] = q.fy[a] = q.torque[a] = 0.0;

@@ -35,6 +35,7 @@
 #include "observables.hpp"
 #include "packing.hpp"
 #include "simulation.hpp"
+#include "time_step_stability.hpp"
 
 namespace dstmd {
 namespace {
@@ -180,6 +181,12 @@ double area_fraction(const Particles& p, double area) {
   return a / area;
 }
 
+/// integrate.dt must be below the stability limit of one contact (time_step_stability.hpp).
+void require_stable_dt(const RunProfile& p, const ContactStability& s) {
+  if (!(p.dt < s.dt_limit()))
+    throw profile_error(p, "integrate.dt", unstable_time_step_message(s, p.dt));
+}
+
 /// The state a fresh run starts from.
 struct InitialState {
   Particles particles;
@@ -206,6 +213,7 @@ InitialState initial_state(const RunProfile& p, std::ostream* log) {
     if (d.particles.size() < 2)
       throw profile_error(p, "system.lammps_data",
                           "data file '" + path + "' has fewer than 2 atoms");
+    require_stable_dt(p, lightest_contact_stability(d.particles, p.law, p.inertia, 0.0));
     s.box = LeesEdwardsBox(d.lx, d.ly, p.rate, p.dt, d.tilt, d.timestep);
     s.step = d.timestep;
     s.particles = std::move(d.particles);
@@ -213,6 +221,11 @@ InitialState initial_state(const RunProfile& p, std::ostream* log) {
     return s;
   }
   const PackingSpec& spec = *p.packing;
+  // The lightest disks are the small ones; the preparation's drag makes it the stricter
+  // check, so the preparation cannot blow up where the run would not.
+  const double small_mass = M_PI * spec.small_radius * spec.small_radius;
+  require_stable_dt(p, contact_stability(p.law, p.inertia, PackingProtocol{}.viscous_damping,
+                                         small_mass, small_mass));
   if (log) {
     *log << fmt::format("preparing packing: N = {}, phi = {}, seed = {} ...", spec.n, spec.phi,
                         spec.seed)
@@ -350,6 +363,13 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
         sim->step_count(), last_step, last_step - sim->step_count(),
         box.shear_rate() * box.dt() * static_cast<double>(p.steps), omp_get_max_threads(),
         isa_name(resolve_isa(sim->settings().kernel)));
+    const ContactStability stab =
+        lightest_contact_stability(sim->particles(), p.law, p.inertia, 0.0);
+    *log << fmt::format(
+        "contact time t_c = {:.4g} (dt = t_c / {:.3g}); velocity-Verlet limit of one contact "
+        "dt < {:.4g} ({} mode)\n",
+        stab.normal.contact_time(), stab.normal.contact_time() / box.dt(), stab.dt_limit(),
+        stab.limiting_mode());
     for (const OutputFile& o : outputs) *log << fmt::format("output {}: {}\n", o.key, o.path);
     log->flush();
   }
@@ -369,13 +389,26 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
         std::make_unique<ObservablesWriter>(p.observables->file, options.overwrite, options.resume);
 
   // ---- 4. Steps -------------------------------------------------------------------------
+  // Nothing non-finite is written: no dump frame or observables row of a broken state, and
+  // no checkpoint or final data replacing the last good one. The displacement check of
+  // every step catches blow-ups, but a NaN can slip past the maxima it takes; this O(N)
+  // scan per output catches it at the next output.
+  const auto require_finite_state = [&]() {
+    const std::size_t a = first_non_finite(sim->particles());
+    if (a < sim->particles().size())
+      throw NumericalInstability(sim->step_count(),
+                                 fmt::format("particle id {} has a non-finite position or velocity",
+                                             sim->particles().id[a]));
+  };
   const auto write_dump = [&](std::int64_t step) {
+    require_finite_state();
     dump->write_frame(step, sim->particles(), sim->box(), sim->box().offset(step));
   };
   std::int64_t last_checkpoint = options.resume ? sim->step_count() : first_step - 1;
   const auto checkpoint_now = [&]() {
     if (dump) dump->flush();
     if (obs) obs->flush();
+    require_finite_state();
     write_checkpoint(p.checkpoint->file, *sim, p.text);
     last_checkpoint = sim->step_count();
   };
@@ -388,6 +421,7 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
     if (dump && is_multiple(s0, p.dump->every)) write_dump(s0);
     if (obs && is_multiple(s0, p.observables->every)) {
       sim->evaluate_forces_without_history_update(observables_hook);
+      require_finite_state();
       obs->write(observables_hook.finish(*sim));
     }
   }
@@ -413,45 +447,66 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
            (p.checkpoint && (is_multiple(step, p.checkpoint->every) || step == last_step)) ||
            calibration_due(done) || progress_due(done);
   };
-  for (std::int64_t done = 0; done < total;) {
-    // Steps up to the next one that is sampled or followed by an output, in one
-    // Simulation::run call, which fuses each step's last pass into the next step's first;
-    // a sampled step ends the call and is the hooked one.
-    const std::int64_t next = sim->step_count() + 1;
-    std::int64_t k = 1;
-    while (!sampled(next + k - 1) && done + k < total && !stop_after(next + k - 1, done + k)) ++k;
-    if (sampled(next + k - 1)) {
-      observables_hook.reset();
-      sim->run(k, observables_hook);
-      obs->write(observables_hook.finish(*sim));
-    } else {
-      sim->run(k);
-    }
-    done += k;
-    const std::int64_t step = sim->step_count();
-    if (dump && is_multiple(step, p.dump->every)) write_dump(step);
-    if (p.checkpoint && (is_multiple(step, p.checkpoint->every) || step == last_step))
-      checkpoint_now();
+  try {
+    for (std::int64_t done = 0; done < total;) {
+      // Steps up to the next one that is sampled or followed by an output, in one
+      // Simulation::run call, which fuses each step's last pass into the next step's first;
+      // a sampled step ends the call and is the hooked one.
+      const std::int64_t next = sim->step_count() + 1;
+      std::int64_t k = 1;
+      while (!sampled(next + k - 1) && done + k < total && !stop_after(next + k - 1, done + k)) ++k;
+      if (sampled(next + k - 1)) {
+        observables_hook.reset();
+        sim->run(k, observables_hook);
+        require_finite_state();
+        obs->write(observables_hook.finish(*sim));
+      } else {
+        sim->run(k);
+      }
+      done += k;
+      const std::int64_t step = sim->step_count();
+      if (dump && is_multiple(step, p.dump->every)) write_dump(step);
+      if (p.checkpoint && (is_multiple(step, p.checkpoint->every) || step == last_step))
+        checkpoint_now();
 
-    if (calibration_due(done)) {
-      const double t = elapsed();
-      const double per_step = t / static_cast<double>(calibration);
-      *log << fmt::format(
-                  "calibration: {} steps in {}, {:.3g} ns per particle-step; projected wall "
-                  "time {} for {} steps",
-                  calibration, format_seconds(t), 1e9 * per_step / static_cast<double>(n),
-                  format_seconds(per_step * static_cast<double>(total)), total)
-           << std::endl;
-    } else if (progress_due(done)) {
-      const double t = elapsed();
-      const double remaining = t / static_cast<double>(done) * static_cast<double>(total - done);
-      *log << fmt::format(
-                  "step {} ({:.0f}%), strain {:.6g}, elapsed {}, remaining ~{}, {} list builds",
-                  step, 100.0 * static_cast<double>(done) / static_cast<double>(total),
-                  sim->box().strain(step), format_seconds(t), format_seconds(remaining),
-                  sim->neighbour_search().builds())
-           << std::endl;
+      if (calibration_due(done)) {
+        const double t = elapsed();
+        const double per_step = t / static_cast<double>(calibration);
+        *log << fmt::format(
+                    "calibration: {} steps in {}, {:.3g} ns per particle-step; projected wall "
+                    "time {} for {} steps",
+                    calibration, format_seconds(t), 1e9 * per_step / static_cast<double>(n),
+                    format_seconds(per_step * static_cast<double>(total)), total)
+             << std::endl;
+      } else if (progress_due(done)) {
+        const double t = elapsed();
+        const double remaining = t / static_cast<double>(done) * static_cast<double>(total - done);
+        *log << fmt::format(
+                    "step {} ({:.0f}%), strain {:.6g}, elapsed {}, remaining ~{}, {} list builds",
+                    step, 100.0 * static_cast<double>(done) / static_cast<double>(total),
+                    sim->box().strain(step), format_seconds(t), format_seconds(remaining),
+                    sim->neighbour_search().builds())
+             << std::endl;
+      }
     }
+  } catch (const NumericalInstability& e) {
+    // What was written stays valid: the dump and observables hold complete records of
+    // steps before the blow-up, and the checkpoint (if any) is the last finite state.
+    if (dump) dump->flush();
+    if (obs) obs->flush();
+    const ContactStability stab =
+        lightest_contact_stability(sim->particles(), p.law, p.inertia, 0.0);
+    std::string kept = p.checkpoint && last_checkpoint >= first_step
+                           ? fmt::format("the last checkpoint, '{}', holds step {}",
+                                         p.checkpoint->file, last_checkpoint)
+                           : std::string("no checkpoint was written");
+    throw std::runtime_error(
+        fmt::format("{}.\n  The run stopped; outputs written before this step are kept and {}.\n  "
+                    "dt = {:g} is below the stability limit {:.4g} of one contact, but a particle "
+                    "pressed by several neighbours oscillates faster than one contact (twice the "
+                    "frequency squared in a compressed chain): reduce integrate.dt (the paper uses "
+                    "0.05, t_c / {:.3g}), or check the contact parameters and the initial overlaps",
+                    e.what(), kept, p.dt, stab.dt_limit(), stab.normal.contact_time() / 0.05));
   }
   const double loop_seconds = elapsed();
 
@@ -459,6 +514,7 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
   if (dump) dump->flush();
   if (obs) obs->flush();
   if (p.final_data) {
+    require_finite_state();
     const std::int64_t step = sim->step_count();
     write_lammps_data(*p.final_data, sim->particles(), sim->box(), sim->box().offset(step), step,
                       options.overwrite || options.resume);

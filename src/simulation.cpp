@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "chunked_sum.hpp"
+#include "time_step_stability.hpp"
 
 namespace dstmd {
 
@@ -18,6 +19,8 @@ Simulation::Simulation(Particles particles, LeesEdwardsBox box, EngineSettings s
       search_(settings.neighbours),
       step_(start_step) {
   if (!(settings_.dt > 0.0)) throw std::invalid_argument("time step must be positive");
+  require_stable_time_step(particles_, settings_.law, settings_.inertia, settings_.viscous_damping,
+                           settings_.dt);
   particles_.update_integration_factors(settings_.dt, settings_.inertia);
   update_kernel_ = select_contact_kernel(settings_.kernel, true, Recording::none);
   particle_pass_ = select_particle_pass(settings_.kernel);
@@ -31,23 +34,27 @@ void Simulation::setup() {
   evaluate_forces(none);
 }
 
-void Simulation::maybe_rebuild(std::int64_t geometry_step) {
-  const bool rebuild = displacement_valid_
-                           ? search_.needs_rebuild(displacement_, box_, geometry_step)
-                           : search_.needs_rebuild(particles_, box_, geometry_step);
-  displacement_valid_ = false;
-  if (rebuild) {
+void Simulation::maybe_rebuild(std::int64_t geometry_step, std::int64_t state_step) {
+  try {
+    const bool rebuild = displacement_valid_
+                             ? search_.needs_rebuild(displacement_, box_, geometry_step)
+                             : search_.needs_rebuild(particles_, box_, geometry_step);
+    displacement_valid_ = false;
+    if (!rebuild) return;
     const NeighbourSearch::WrapResult w = search_.rebuild(particles_, box_, geometry_step, list_);
     crossings_ += w.crossings;
     list_grouped_ = true;  // rebuild() groups by owner
     schedule_stale_ = true;
     rows_current_ = false;  // wrapped and possibly re-sorted
     wrap_energy_ += w.kinetic_energy_change;
+  } catch (const NumericalInstability& e) {
+    // The search knows the geometry's step; the user wants the step of the broken state.
+    throw NumericalInstability(state_step, e.detail());
   }
 }
 
-ShiftTable Simulation::prepare_force_evaluation() {
-  maybe_rebuild(step_);
+ShiftTable Simulation::prepare_force_evaluation(std::int64_t state_step) {
+  maybe_rebuild(step_, state_step);
   refresh_kinematic_rows();
   return ShiftTable::make(box_.lx(), box_.ly(), search_.list_offset(box_, step_),
                           box_.boundary_velocity());
@@ -156,7 +163,7 @@ void Simulation::kick_drift() {
 }
 
 void Simulation::compute_pair_records(BlockRecorder* recorder) {
-  const ShiftTable shifts = prepare_force_evaluation();
+  const ShiftTable shifts = prepare_force_evaluation(step_);
   const std::size_t npairs = list_.size();
   const std::size_t blocks = recording_blocks(npairs);
   const ContactKernelFn kernel =
@@ -199,15 +206,14 @@ void Simulation::ensure_owner_groups() {
 }
 
 void Simulation::streamed_step(bool open_next, BlockRecorder* recorder) {
-  const ShiftTable shifts = prepare_force_evaluation();
+  const ShiftTable shifts = prepare_force_evaluation(step_ + 1);  // positions of step n + 1
   Particles& p = particles_;
   const std::size_t n = p.size();
   const int threads = omp_get_max_threads();
   if (schedule_stale_ || schedule_.threads != threads || schedule_.particles != n) {
     // Kernel calls start at multiples of kRecordingBlock, so that a recording step's
     // blocks are never split between calls (nor threads).
-    schedule_ =
-        make_stream_schedule(list_, n, threads, stream_chunk(n, threads), kRecordingBlock);
+    schedule_ = make_stream_schedule(list_, n, threads, stream_chunk(n, threads), kRecordingBlock);
     schedule_stale_ = false;
   }
   const StreamSchedule& s = schedule_;

@@ -237,10 +237,13 @@ class Simulation {
   void compute_pair_records(BlockRecorder* recorder);
   /// `steps` streamed steps; the last one records through `last` if not null.
   void run_streamed(std::int64_t steps, BlockRecorder* last);
-  void maybe_rebuild(std::int64_t geometry_step);
+  /// Rebuild if due. Throws NumericalInstability naming `state_step` (the step whose
+  /// positions are checked) when the skin check or the wrap finds a blown-up state.
+  void maybe_rebuild(std::int64_t geometry_step, std::int64_t state_step);
   /// Before the kernel runs: rebuild if due, refresh stale rows; the image shifts of the
-  /// geometry (that of step n for the evaluation made during step n + 1).
-  ShiftTable prepare_force_evaluation();
+  /// geometry (that of step n for the evaluation made during step n + 1, whose positions
+  /// are those of `state_step` = n + 1).
+  ShiftTable prepare_force_evaluation(std::int64_t state_step);
   ParticleView particle_view() const;
   /// First half of a step: opening half kick, drift, skin measurement, kinematic rows.
   void kick_drift();
@@ -265,7 +268,7 @@ class Simulation {
   VerletList list_;
   ContactKernelFn update_kernel_ = nullptr, setup_kernel_ = nullptr;
   ParticlePassFn particle_pass_ = nullptr;  ///< per-particle passes for the kernel's ISA
-  DisplacementMaxima displacement_;  ///< measured by kick_drift() for the rebuild decision
+  DisplacementMaxima displacement_;         ///< measured by kick_drift() for the rebuild decision
   std::vector<DisplacementMaxima> chunk_maxima_;  ///< per-chunk scratch of the passes
   bool displacement_valid_ = false;
   // (x, y, vx, vy) rows for the vector kernels (kinematic_rows.hpp), written by
@@ -273,9 +276,9 @@ class Simulation {
   aligned_vector<double> kinematic_rows_;
   bool rows_current_ = false;  ///< rows match the arrays; cleared after every evaluation
   std::vector<ContactSampleBuffer> samples_;  ///< one per recording block, at sampling steps
-  bool list_grouped_ = true;    ///< list_ known to be grouped by owner
-  bool schedule_stale_ = true;   ///< list_ changed since schedule_ was made
-  StreamSchedule schedule_;      ///< of list_, for schedule_.threads threads
+  bool list_grouped_ = true;                  ///< list_ known to be grouped by owner
+  bool schedule_stale_ = true;                ///< list_ changed since schedule_ was made
+  StreamSchedule schedule_;                   ///< of list_, for schedule_.threads threads
   std::int64_t step_ = 0;
   std::int64_t crossings_ = 0;
   double wrap_energy_ = 0.0;

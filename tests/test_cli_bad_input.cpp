@@ -215,6 +215,18 @@ const std::vector<BadCase>& bad_cases() {
        "--set output.dump.every=-5",
        {"--set output.dump.every=-5", "'output.dump.every'"}},
       {"MissingProfile", "nonexistent.toml", {}, "", {"nonexistent.toml", "cannot open"}},
+      // dt at or above the velocity-Verlet limit of one contact (time_step_stability.hpp):
+      // for a generated packing (checked before it is prepared) and for a data file.
+      {"DtAboveStabilityLimit",
+       "good.toml",
+       {},
+       "--set integrate.dt=0.6",
+       {"--set integrate.dt=0.6", "'integrate.dt'", "stability limit", "tangential mode"}},
+      {"DtAboveStabilityLimitDataFile",
+       "unstable_dt_data.toml",
+       {"four_disks.data"},
+       "",
+       {"unstable_dt_data.toml:6:", "'integrate.dt'", "stability limit", "0.5046"}},
   };
   return cases;
 }
@@ -254,6 +266,30 @@ INSTANTIATE_TEST_SUITE_P(BadProfiles, CliBadInput, ::testing::ValuesIn(bad_cases
                          });
 
 TEST(Cli, AtLeastFourteenBadInputsAreCovered) { EXPECT_GE(bad_cases().size(), 14u); }
+
+// A run that blows up (here: a disk of the data file moving at 1e100) stops at the step
+// that finds it with exit status 1 and says so; what it wrote before stays, and nothing
+// non-finite is written.
+TEST(Cli, BlowUpStopsWithAMessageAndKeepsWhatWasWritten) {
+  const std::string dir = test::make_temp_dir("cli-blow-up");
+  for (const char* f : {"blow_up.toml", "four_disks.data"})
+    fs::copy_file(bad_profiles_dir() + "/" + f, dir + "/" + f);
+  const Result r = run_dstmd(dir, "run blow_up.toml");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("numerical instability at step 1:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("no checkpoint was written"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir + "/checkpoint.bin"));
+  // The header and the row of step 0, all finite.
+  std::istringstream obs(read_file(dir + "/obs.csv"));
+  std::string header, row, extra;
+  ASSERT_TRUE(std::getline(obs, header));
+  ASSERT_TRUE(std::getline(obs, row));
+  EXPECT_FALSE(std::getline(obs, extra)) << "a row after the blow-up: " << extra;
+  EXPECT_EQ(row.rfind("0,", 0), 0u) << row;
+  EXPECT_EQ(row.find("nan"), std::string::npos) << row;
+  EXPECT_EQ(row.find("inf"), std::string::npos) << row;
+  fs::remove_all(dir);
+}
 
 /// A run directory with the profile and the LAMMPS reference start state.
 std::string reference_run_dir(const std::string& tag) {

@@ -145,7 +145,7 @@ TEST(LeesEdwardsImages, WrapIntoPrimaryCellMapsBothWays) {
   p.x[0] = 9.5, p.y[0] = 8.1, p.vx[0] = 1.0;
   p.x[1] = 0.5, p.y[1] = -0.1, p.vx[1] = 1.0;
   p.x[2] = -0.25, p.y[2] = 4.0, p.vx[2] = 1.0;
-  const auto w = wrap_into_primary_cell(p, box, 3.0);
+  const auto w = wrap_into_primary_cell(p, box, 3.0, 0);
   EXPECT_EQ(w.crossings, 2);
   EXPECT_NEAR(p.x[0], 6.5, 1e-14);
   EXPECT_NEAR(p.y[0], 0.1, 1e-14);

@@ -277,7 +277,7 @@ TEST(WrapIntoPrimaryCell, ParticleJustBelowTheBottomKeepsItsPositionAndVelocity)
   p.y[0] = -1e-16;
   p.vx[0] = 0.0;
   const LeesEdwardsBox box(38.335, 38.335, 1e-3, 0.05);
-  const auto w = wrap_into_primary_cell(p, box, 10.0);
+  const auto w = wrap_into_primary_cell(p, box, 10.0, 0);
   EXPECT_EQ(p.y[0], 0.0);
   EXPECT_NEAR(p.x[0], 5.0, 1e-14);
   EXPECT_NEAR(p.vx[0], 0.0, 1e-17);
