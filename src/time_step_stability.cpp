@@ -64,8 +64,9 @@ std::string unstable_time_step_message(const ContactStability& s, double dt) {
       "dt = {:g} is not below {:.4g}, the velocity-Verlet stability limit of one contact "
       "between the two lightest particles ({} mode; normal mode {:.4g}, tangential mode "
       "{:.4g}): every contact would gain energy and the run would blow up. The contact "
-      "lasts t_c = {:.4g}; dt = t_c / 40 or less keeps the contact law's integration error "
-      "small (the paper: dt = 0.05)",
+      "lasts t_c = {:.4g}; a collision's integration error grows linearly with dt / t_c (the "
+      "paper's dt = 0.05 is t_c / 41: restitution 2 % below the analytic value, "
+      "bench/RESULTS.md section 9)",
       dt, s.dt_limit(), s.limiting_mode(), s.normal.dt_limit(), s.tangential.dt_limit(),
       s.normal.contact_time());
 }
