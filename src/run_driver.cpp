@@ -531,11 +531,20 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
   report.neighbour_builds = sim->neighbour_search().builds();
   if (log) {
     *log << fmt::format(
-                "done: {} steps in {} ({:.3g} ns per particle-step), {} neighbour-list "
-                "builds",
-                total, format_seconds(loop_seconds), report.ns_per_particle_step,
-                report.neighbour_builds)
-         << std::endl;
+        "done: {} steps in {} ({:.3g} ns per particle-step), {} neighbour-list "
+        "builds",
+        total, format_seconds(loop_seconds), report.ns_per_particle_step, report.neighbour_builds);
+    const StreamBalancer& b = sim->stream_balancer();
+    if (b.threads() > 1) {
+      // Unequal shares mean unequal cores (a busy neighbour on a shared host).
+      std::string shares;
+      for (int t = 0; t < b.threads(); ++t)
+        shares += fmt::format("{}{:.0f} %", t ? " / " : "",
+                              100.0 * static_cast<double>(b.split()[t + 1] - b.split()[t]) /
+                                  static_cast<double>(b.chunks()));
+      *log << fmt::format("; threads' shares of the particles at the end: {}", shares);
+    }
+    *log << std::endl;
   }
   return report;
 }

@@ -72,10 +72,11 @@ constexpr std::int64_t kChunkParticles = static_cast<std::int64_t>(kParticleChun
 // Particles per chunk of a streamed step: long enough for the hardware prefetcher's streams
 // (2048 against 512: the same at N = 16384, -11 % at N = 1M, bench/RESULTS.md 4a), short
 // enough that a chunk's records are still in L2 when its particles are reduced, and at most
-// a quarter of a thread's share so that small systems still use every thread.
+// a sixteenth of a thread's share (down to 512) so that the balancer can move a thread's
+// work in steps of a few per cent (stream_balance.hpp).
 std::size_t stream_chunk(std::size_t n, int threads) {
   std::size_t chunk = 2048;
-  while (chunk > 512 && chunk * 4 * static_cast<std::size_t>(threads) > n) chunk /= 2;
+  while (chunk > 512 && chunk * 16 * static_cast<std::size_t>(threads) > n) chunk /= 2;
   return chunk;
 }
 std::size_t chunk_end(std::int64_t b, std::int64_t n) {
@@ -210,10 +211,15 @@ void Simulation::streamed_step(bool open_next, BlockRecorder* recorder) {
   Particles& p = particles_;
   const std::size_t n = p.size();
   const int threads = omp_get_max_threads();
+  const std::size_t chunk = stream_chunk(n, threads), chunks_now = (n + chunk - 1) / chunk;
+  if (balancer_.threads() != threads || balancer_.chunks() != chunks_now) {
+    balancer_.reset(threads, chunks_now);
+    schedule_stale_ = true;
+  }
   if (schedule_stale_ || schedule_.threads != threads || schedule_.particles != n) {
     // Kernel calls start at multiples of kRecordingBlock, so that a recording step's
     // blocks are never split between calls (nor threads).
-    schedule_ = make_stream_schedule(list_, n, threads, stream_chunk(n, threads), kRecordingBlock);
+    schedule_ = make_stream_schedule(list_, n, threads, chunk, kRecordingBlock, balancer_.split());
     schedule_stale_ = false;
   }
   const StreamSchedule& s = schedule_;
@@ -251,9 +257,13 @@ void Simulation::streamed_step(bool open_next, BlockRecorder* recorder) {
   {
     if (omp_get_num_threads() == threads) {
       const int t = omp_get_thread_num();
+      const double start = omp_get_wtime();
       own_chunks(t);
+      const double own = omp_get_wtime() - start;
 #pragma omp barrier
+      const double resume = omp_get_wtime();
       deferred_runs(t);
+      balancer_.record(t, own + (omp_get_wtime() - resume));
     } else {
       // A smaller team than planned (OpenMP may give fewer threads): one thread runs the
       // plan in an order that keeps its dependencies (all kernels before any deferred run).
@@ -268,6 +278,7 @@ void Simulation::streamed_step(bool open_next, BlockRecorder* recorder) {
   displacement_ = DisplacementMaxima{};
   for (const auto& m : maxima) displacement_.merge(m);  // order-independent maxima
   displacement_valid_ = open_next && reference;
+  if (balancer_.end_step()) schedule_stale_ = true;  // a new split: same results, new plan
 }
 
 void Simulation::refresh_kinematic_rows() {

@@ -28,6 +28,7 @@
 #include "pair_force_reduction.hpp"
 #include "particle_pass.hpp"
 #include "particles.hpp"
+#include "stream_balance.hpp"
 #include "stream_schedule.hpp"
 #include "velocity_verlet.hpp"
 #include "verlet_list.hpp"
@@ -195,6 +196,8 @@ class Simulation {
     list_grouped_ = false;
     return list_;
   }
+  /// The streamed step's split of particle chunks between threads (stream_balance.hpp).
+  const StreamBalancer& stream_balancer() const { return balancer_; }
   const NeighbourSearch& neighbour_search() const { return search_; }
   /// Number of completed steps (the LAMMPS timestep).
   std::int64_t step_count() const { return step_; }
@@ -279,6 +282,7 @@ class Simulation {
   bool list_grouped_ = true;                  ///< list_ known to be grouped by owner
   bool schedule_stale_ = true;                ///< list_ changed since schedule_ was made
   StreamSchedule schedule_;                   ///< of list_, for schedule_.threads threads
+  StreamBalancer balancer_;                   ///< the schedule's split of chunks by thread
   std::int64_t step_ = 0;
   std::int64_t crossings_ = 0;
   double wrap_energy_ = 0.0;

@@ -18,8 +18,16 @@ std::size_t StreamSchedule::deferred_particles() const {
   return count;
 }
 
+std::vector<std::size_t> even_split(std::size_t chunks, int threads) {
+  const auto t_count = static_cast<std::size_t>(threads);
+  std::vector<std::size_t> split(t_count + 1);
+  for (std::size_t t = 0; t <= t_count; ++t) split[t] = chunks * t / t_count;
+  return split;
+}
+
 StreamSchedule make_stream_schedule(const VerletList& list, std::size_t n, int threads,
-                                    std::size_t chunk, std::size_t batch) {
+                                    std::size_t chunk, std::size_t batch,
+                                    const std::vector<std::size_t>& split) {
   if (threads < 1 || chunk == 0 || batch == 0) throw std::invalid_argument("stream schedule");
   if (list.owner_start.size() != n + 1 || list.incident_start.size() != n + 1)
     throw std::invalid_argument("stream schedule: list not grouped by owner");
@@ -31,9 +39,15 @@ StreamSchedule make_stream_schedule(const VerletList& list, std::size_t n, int t
   const std::size_t npairs = list.size();
   const auto t_count = static_cast<std::size_t>(threads);
 
-  // Contiguous blocks of chunks, as OpenMP's static schedule would split them.
-  s.chunk_begin.resize(t_count + 1);
-  for (std::size_t t = 0; t <= t_count; ++t) s.chunk_begin[t] = chunks * t / t_count;
+  // Contiguous blocks of chunks.
+  if (split.empty()) {
+    s.chunk_begin = even_split(chunks, threads);
+  } else {
+    if (split.size() != t_count + 1 || split.front() != 0 || split.back() != chunks ||
+        !std::is_sorted(split.begin(), split.end()))
+      throw std::invalid_argument("stream schedule: split is not a partition of the chunks");
+    s.chunk_begin = split;
+  }
 
   s.pair_begin.resize(chunks + 1);
   for (std::size_t k = 0; k < chunks; ++k) {

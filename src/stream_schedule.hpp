@@ -13,8 +13,8 @@
 // or a pair in the few that batch rounding hands to the previous thread) is *deferred*: its
 // owner integrates it only after a barrier, when all kernels are done. Deferring more is
 // always correct; short gaps between deferred particles are closed, so that they form a
-// few long runs. Nothing else crosses threads. Every particle gets the same operations in the same order either way, so the
-// result is bitwise the same for any thread count.
+// few long runs. Nothing else crosses threads. Every particle gets the same operations in the same
+// order either way, so the result is bitwise the same for any thread count.
 #pragma once
 
 #include <cstddef>
@@ -53,8 +53,15 @@ struct StreamSchedule {
 
 /// The schedule of `list` (grouped by owner, incident lists built) for n particles over
 /// `threads` threads, chunks of `chunk` particles and kernel batches of `batch` pairs
-/// (a multiple of every vector width).
+/// (a multiple of every vector width). `split` gives the threads' chunks (the chunk_begin
+/// of the result: threads + 1 non-decreasing entries from 0 to the chunk count); empty
+/// splits the chunks as evenly as OpenMP's static schedule would. Any split gives the same
+/// results (stream_balance.hpp chooses one by the threads' measured speed).
 StreamSchedule make_stream_schedule(const VerletList& list, std::size_t n, int threads,
-                                    std::size_t chunk, std::size_t batch);
+                                    std::size_t chunk, std::size_t batch,
+                                    const std::vector<std::size_t>& split = {});
+
+/// The even split of `chunks` over `threads` (threads + 1 entries).
+std::vector<std::size_t> even_split(std::size_t chunks, int threads);
 
 }  // namespace dstmd

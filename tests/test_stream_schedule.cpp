@@ -124,8 +124,7 @@ void check_schedule(const StreamSchedule& s, const VerletList& list, std::size_t
       ++pos;
     }
     for (std::size_t r = s.deferred_begin[t]; r < s.deferred_begin[t + 1]; ++r)
-      for (std::size_t a = s.deferred[r].begin; a < s.deferred[r].end; ++a)
-        particle_thread[a] = t;
+      for (std::size_t a = s.deferred[r].begin; a < s.deferred[r].end; ++a) particle_thread[a] = t;
   }
   for (std::size_t c = 0; c < np; ++c) {
     for (std::int32_t end : {list.i[c], list.j[c]}) {
@@ -160,6 +159,30 @@ TEST(StreamSchedule, EveryDependencyHoldsForOneToFiveThreads) {
   }
 }
 
+TEST(StreamSchedule, EveryDependencyHoldsForUnevenSplits) {
+  // The balancer (stream_balance.hpp) may give any thread any contiguous share, even none.
+  const Built b = built_list(true);
+  const std::size_t n = b.particles.size(), chunk = 512, chunks = (n + chunk - 1) / chunk;
+  ASSERT_GE(chunks, 6u);
+  const std::vector<std::vector<std::size_t>> splits = {
+      {0, 1, chunks},      {0, chunks - 1, chunks}, {0, chunks / 3, chunks},
+      {0, 0, chunks},      {0, 1, 2, chunks},       {0, chunks - 2, chunks - 1, chunks},
+      {0, 2, 2, 5, chunks}};
+  for (const auto& split : splits) {
+    const int threads = static_cast<int>(split.size()) - 1;
+    SCOPED_TRACE(testing::Message() << threads << " threads, second boundary " << split[1]);
+    const StreamSchedule s = make_stream_schedule(b.list, n, threads, chunk, 8, split);
+    EXPECT_EQ(s.chunk_begin, split);
+    check_schedule(s, b.list, n);
+  }
+  // Not a partition of the chunks: too few entries for 2 threads, decreasing, not
+  // starting at 0, not ending at the chunk count.
+  EXPECT_THROW(make_stream_schedule(b.list, n, 2, chunk, 8, {0, chunks}), std::invalid_argument);
+  for (const std::vector<std::size_t>& bad : std::vector<std::vector<std::size_t>>{
+           {0, 3, 2, chunks}, {1, 2, 3, chunks}, {0, 2, 3, chunks + 1}})
+    EXPECT_THROW(make_stream_schedule(b.list, n, 3, chunk, 8, bad), std::invalid_argument);
+}
+
 TEST(StreamSchedule, AnUnsortedListIsStillScheduledCorrectly) {
   // Without a re-sort the particles' order is random: most particles have partners in
   // other threads' ranges, and the schedule must defer rather than race.
@@ -175,8 +198,7 @@ TEST(StreamSchedule, AnUnsortedListIsStillScheduledCorrectly) {
 TEST(StreamSchedule, RejectsAListWithoutOwnerIndex) {
   Built b = built_list(true);
   b.list.owner_start.clear();
-  EXPECT_THROW(make_stream_schedule(b.list, b.particles.size(), 2, 512, 8),
-               std::invalid_argument);
+  EXPECT_THROW(make_stream_schedule(b.list, b.particles.size(), 2, 512, 8), std::invalid_argument);
 }
 
 }  // namespace
