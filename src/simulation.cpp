@@ -259,11 +259,11 @@ void Simulation::streamed_step(bool open_next, BlockRecorder* recorder) {
       const int t = omp_get_thread_num();
       const double start = omp_get_wtime();
       own_chunks(t);
-      const double own = omp_get_wtime() - start;
+      // Only the part before the barrier can be balanced by moving chunks: the deferred
+      // runs after it are shared out evenly by the schedule.
+      balancer_.record(t, omp_get_wtime() - start);
 #pragma omp barrier
-      const double resume = omp_get_wtime();
       deferred_runs(t);
-      balancer_.record(t, own + (omp_get_wtime() - resume));
     } else {
       // A smaller team than planned (OpenMP may give fewer threads): one thread runs the
       // plan in an order that keeps its dependencies (all kernels before any deferred run).

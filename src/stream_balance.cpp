@@ -16,11 +16,10 @@ bool StreamBalancer::end_step() {
   if (++steps_ < kPeriod) return false;
   bool changed = false;
   std::vector<std::size_t> next = split_;
-  // Each boundary b between threads l = b - 1 and r = b on this period's measurements:
-  // a chunk costs its thread busy / chunks (the deferred runs are counted with the chunks;
-  // the next period's measurement corrects the estimate).
-  // A thread keeps at least one chunk, counted on the split as already changed at the
-  // boundaries before (a thread between two moves must not lose its last chunk twice).
+  // Each boundary b between threads l = b - 1 and r = b on this period's measurements: a
+  // chunk costs its thread busy / chunks. A thread keeps at least one chunk, counted on
+  // the split as already changed at the boundaries before (a thread between two moves
+  // must not lose its last chunk twice).
   for (std::size_t b = 1; b + 1 < split_.size(); ++b) {
     const double left = busy_[b - 1].seconds, right = busy_[b].seconds;
     const std::size_t cl = split_[b] - split_[b - 1], cr = split_[b + 1] - split_[b];

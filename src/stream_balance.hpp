@@ -7,8 +7,9 @@
 // Which thread integrates which particles changes no result (every particle gets the same
 // operations in the same order whichever thread runs it, stream_schedule.hpp), so the
 // split can follow the threads' measured speed: the balancer moves one chunk at a time
-// across a thread boundary, towards the thread that finished earlier, when the measured
-// busy times say the slower side gets shorter by more than the hysteresis.
+// across a thread boundary, towards the thread that reached the barrier earlier, when the
+// measured busy times say the slower side gets shorter by more than the hysteresis. (The
+// deferred runs after the barrier are shared out evenly by the schedule itself.)
 #pragma once
 
 #include <cstddef>
@@ -30,8 +31,8 @@ class StreamBalancer {
   /// Thread t owns chunks [split()[t], split()[t + 1]) (the stream schedule's chunk_begin).
   const std::vector<std::size_t>& split() const { return split_; }
 
-  /// Thread t's busy time in the current step (its kernels and particle passes, not the
-  /// barrier); called by thread t only, inside the step's parallel region.
+  /// Thread t's busy time in the current step before the barrier (its chunks' kernels and
+  /// particle passes); called by thread t only, inside the step's parallel region.
   void record(int t, double seconds) { busy_[static_cast<std::size_t>(t)].seconds += seconds; }
   /// After each step (serial): every kPeriod steps, decide on the split and start a new
   /// measurement. True if the split changed (the schedule must be rebuilt).

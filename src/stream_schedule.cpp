@@ -102,6 +102,30 @@ StreamSchedule make_stream_schedule(const VerletList& list, std::size_t n, int t
     s.deferred_begin[t + 1] = s.deferred.size();
   }
   s.run_begin[chunks] = s.runs.size();
+
+  // After the barrier every kernel call is done, so any thread may integrate any deferred
+  // particle. Left with their owners, the deferred runs fall mostly to the threads after a
+  // boundary, and the others wait for them at the end of the step: they are shared out
+  // evenly instead, in order, cut at multiples of 8 particles (the vector width).
+  std::vector<ParticleRun> all;
+  all.swap(s.deferred);
+  std::size_t total = 0;
+  for (const ParticleRun& r : all) total += r.end - r.begin;
+  std::vector<std::size_t> quota(t_count + 1);
+  for (std::size_t t = 0; t <= t_count; ++t) quota[t] = (total * t / t_count + 7) / 8 * 8;
+  quota[t_count] = total;
+  std::size_t done = 0, t = 0;
+  s.deferred_begin.assign(t_count + 1, 0);
+  for (const ParticleRun& r : all) {
+    for (std::size_t a = r.begin; a < r.end;) {
+      while (t < t_count && done >= quota[t + 1]) s.deferred_begin[++t] = s.deferred.size();
+      const std::size_t take = std::min(r.end - a, quota[t + 1] - done);
+      s.deferred.push_back(ParticleRun{a, a + take});
+      a += take;
+      done += take;
+    }
+  }
+  while (t < t_count) s.deferred_begin[++t] = s.deferred.size();
   return s;
 }
 

@@ -10,8 +10,9 @@
 // With several threads, thread t owns the particle chunks [chunk_begin[t], chunk_begin[t+1])
 // and computes the pairs [pair_begin[first chunk], pair_begin[end chunk]). A particle with a
 // pair computed by an earlier thread (a partner of smaller index across the thread boundary,
-// or a pair in the few that batch rounding hands to the previous thread) is *deferred*: its
-// owner integrates it only after a barrier, when all kernels are done. Deferring more is
+// or a pair in the few that batch rounding hands to the previous thread) is *deferred*: it
+// is integrated only after a barrier, when all kernels are done, by whichever thread the
+// even share-out of all deferred particles gives it to. Deferring more is
 // always correct; short gaps between deferred particles are closed, so that they form a
 // few long runs. Nothing else crosses threads. Every particle gets the same operations in the same
 // order either way, so the result is bitwise the same for any thread count.
@@ -43,7 +44,8 @@ struct StreamSchedule {
   std::vector<ParticleRun> runs;
   std::vector<std::size_t> run_begin;
   /// Runs of thread t integrated after the barrier:
-  /// deferred[deferred_begin[t] .. deferred_begin[t + 1]) (threads + 1 entries).
+  /// deferred[deferred_begin[t] .. deferred_begin[t + 1]) (threads + 1 entries). All
+  /// threads' deferred particles, shared out evenly in order (not by owner).
   std::vector<ParticleRun> deferred;
   std::vector<std::size_t> deferred_begin;
 

@@ -49,7 +49,7 @@ TEST(StreamBalancer, StartsEvenAndStaysOnBalancedThreads) {
 }
 
 TEST(StreamBalancer, MovesWorkToTheFasterThreadAndSettlesAtTheBestSplit) {
-  // Thread 1 on a core a third slower, and it owns the deferred runs (this project's host
+  // Thread 1 on a core a third slower, with a fixed cost per step besides (this project's host
   // in a slow phase, bench/RESULTS.md section 10).
   const std::vector<double> cost = {1.0, 4.0 / 3.0}, fixed = {0.0, 0.7};
   StreamBalancer b;

@@ -151,9 +151,21 @@ TEST(StreamSchedule, EveryDependencyHoldsForOneToFiveThreads) {
       if (threads == 2 && chunk == 512) {
         EXPECT_GT(s.deferred_particles(), 0u);
         EXPECT_LT(s.deferred_particles(), n / 8);
-        // Gaps closed: the deferred particles form a few long runs, not one per particle.
-        EXPECT_LE(s.deferred.size(), 4u);
-        for (const ParticleRun& r : s.deferred) EXPECT_GE(r.end - r.begin, 16u);
+        // Gaps closed: the deferred particles form a few long runs, not one per particle;
+        // the even share-out between the threads cuts one of them.
+        EXPECT_LE(s.deferred.size(), 5u);
+        std::size_t short_runs = 0;
+        for (const ParticleRun& r : s.deferred) short_runs += r.end - r.begin < 16 ? 1 : 0;
+        EXPECT_LE(short_runs, 1u);
+      }
+      // Shared out evenly (to a vector width), whichever threads own them.
+      const std::size_t share = s.deferred_particles() / static_cast<std::size_t>(threads);
+      for (int t = 0; t < threads; ++t) {
+        std::size_t mine = 0;
+        for (std::size_t r = s.deferred_begin[t]; r < s.deferred_begin[t + 1]; ++r)
+          mine += s.deferred[r].end - s.deferred[r].begin;
+        EXPECT_LE(mine, share + 8) << "thread " << t;
+        EXPECT_GE(mine + 8 * static_cast<std::size_t>(threads), share) << "thread " << t;
       }
     }
   }
