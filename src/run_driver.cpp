@@ -181,10 +181,12 @@ double area_fraction(const Particles& p, double area) {
   return a / area;
 }
 
-/// integrate.dt must be below the stability limit of one contact (time_step_stability.hpp).
-void require_stable_dt(const RunProfile& p, const ContactStability& s) {
+/// integrate.dt must be below the stability limit of one contact (time_step_stability.hpp);
+/// `stage` names the part of the run that needs it when that is not the shear itself.
+void require_stable_dt(const RunProfile& p, const ContactStability& s,
+                       const std::string& stage = "") {
   if (!(p.dt < s.dt_limit()))
-    throw profile_error(p, "integrate.dt", unstable_time_step_message(s, p.dt));
+    throw profile_error(p, "integrate.dt", stage + unstable_time_step_message(s, p.dt));
 }
 
 /// The state a fresh run starts from.
@@ -221,11 +223,16 @@ InitialState initial_state(const RunProfile& p, std::ostream* log) {
     return s;
   }
   const PackingSpec& spec = *p.packing;
-  // The lightest disks are the small ones; the preparation's drag makes it the stricter
-  // check, so the preparation cannot blow up where the run would not.
+  // The lightest disks are the small ones. The preparation's drag adds to the normal
+  // mode's damping: checked too, so that the preparation cannot blow up where the run
+  // would not.
   const double small_mass = M_PI * spec.small_radius * spec.small_radius;
-  require_stable_dt(p, contact_stability(p.law, p.inertia, PackingProtocol{}.viscous_damping,
-                                         small_mass, small_mass));
+  require_stable_dt(p, contact_stability(p.law, p.inertia, 0.0, small_mass, small_mass));
+  const double drag = PackingProtocol{}.viscous_damping;
+  require_stable_dt(p, contact_stability(p.law, p.inertia, drag, small_mass, small_mass),
+                    fmt::format("in the packing preparation (with its drag, LAMMPS fix viscous "
+                                "{:g}): ",
+                                drag));
   if (log) {
     *log << fmt::format("preparing packing: N = {}, phi = {}, seed = {} ...", spec.n, spec.phi,
                         spec.seed)

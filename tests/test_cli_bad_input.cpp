@@ -222,6 +222,13 @@ const std::vector<BadCase>& bad_cases() {
        {},
        "--set integrate.dt=0.6",
        {"--set integrate.dt=0.6", "'integrate.dt'", "stability limit", "tangential mode"}},
+      // Without tangential damping the normal mode sets the limit, and the packing
+      // preparation's drag lowers it below the shear run's (0.9207 to 0.7658).
+      {"DtAboveStabilityLimitOfThePackingPreparation",
+       "good.toml",
+       {},
+       "--set contact.dampflag=0 --set integrate.dt=0.8",
+       {"'integrate.dt'", "in the packing preparation", "0.7658"}},
       {"DtAboveStabilityLimitDataFile",
        "unstable_dt_data.toml",
        {"four_disks.data"},
