@@ -137,7 +137,13 @@ class HookRecorder final : public BlockRecorder {
 class Simulation {
  public:
   /// The box gives Lx, Ly, the shear rate, dt and the offset s(n) of every step n; the run
-  /// starts at step `start_step` (the LAMMPS timestep of the initial state).
+  /// starts at step `start_step` (the LAMMPS timestep of the initial state). Throws
+  /// std::invalid_argument for a dt at or above the velocity-Verlet stability limit of one
+  /// contact between the two lightest particles (time_step_stability.hpp).
+  ///
+  /// Every step checks its state: a step that finds a blown-up integration (a particle
+  /// moved half a box side since the list build, or a coordinate is not finite) throws
+  /// NumericalInstability naming the step; the state is then not usable.
   Simulation(Particles particles, LeesEdwardsBox box, EngineSettings settings,
              std::int64_t start_step = 0);
 
