@@ -18,8 +18,8 @@ inline void half_kick(std::size_t begin, std::size_t end, const double* half_dt_
 }
 
 /// x += dt v (no SLLOD term: the shear enters only through the boundary).
-inline void drift(std::size_t begin, std::size_t end, double dt, const double* vx,
-                  const double* vy, double* x, double* y) {
+inline void drift(std::size_t begin, std::size_t end, double dt, const double* vx, const double* vy,
+                  double* x, double* y) {
 #pragma omp simd
   for (std::size_t a = begin; a < end; ++a) {
     x[a] += dt * vx[a];
@@ -31,7 +31,14 @@ inline void drift(std::size_t begin, std::size_t end, double dt, const double* v
 /// criterion of NeighbourSearch needs the two particles that moved most).
 struct DisplacementMaxima {
   double first = 0.0, second = 0.0;
+  /// NaN-sticky: a NaN displacement (a blown-up integration) must reach the skin check,
+  /// which then reports it (NumericalInstability); comparisons alone would drop it.
   void add(double u2) {
+    if (first != first) return;
+    if (u2 != u2) {
+      first = second = u2;
+      return;
+    }
     if (u2 > second) {
       if (u2 > first) {
         second = first;
@@ -61,8 +68,11 @@ inline void kick_drift(std::size_t begin, std::size_t end, double dt,
     return;
   }
   // Per-lane top two, branch-free (max/min), so the loop vectorises; merged at the end.
+  // The max/min selections drop NaNs, so each lane also sums its displacements: the sum is
+  // NaN if any was (it is used for nothing else).
   constexpr std::size_t L = 8;
   double first[L] = {0, 0, 0, 0, 0, 0, 0, 0}, second[L] = {0, 0, 0, 0, 0, 0, 0, 0};
+  double nan_guard[L] = {0, 0, 0, 0, 0, 0, 0, 0};
   std::size_t a = begin;
   for (; a + L <= end; a += L) {
 #pragma omp simd
@@ -77,6 +87,7 @@ inline void kick_drift(std::size_t begin, std::size_t end, double dt,
       const double lo = first[l] > u2 ? u2 : first[l];
       second[l] = second[l] > lo ? second[l] : lo;
       first[l] = hi;
+      nan_guard[l] += u2;
     }
   }
   for (; a < end; ++a) {
@@ -89,6 +100,7 @@ inline void kick_drift(std::size_t begin, std::size_t end, double dt,
   for (std::size_t l = 0; l < L; ++l) {
     maxima.add(first[l]);
     maxima.add(second[l]);
+    if (nan_guard[l] != nan_guard[l]) maxima.add(nan_guard[l]);
   }
 }
 

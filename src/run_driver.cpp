@@ -398,8 +398,8 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
   // ---- 4. Steps -------------------------------------------------------------------------
   // Nothing non-finite is written: no dump frame or observables row of a broken state, and
   // no checkpoint or final data replacing the last good one. The displacement check of
-  // every step catches blow-ups, but a NaN can slip past the maxima it takes; this O(N)
-  // scan per output catches it at the next output.
+  // every step catches blow-ups and NaN positions; this O(N) scan per output is the last
+  // line (a NaN velocity, say, that has not moved a particle yet).
   const auto require_finite_state = [&]() {
     const std::size_t a = first_non_finite(sim->particles());
     if (a < sim->particles().size())

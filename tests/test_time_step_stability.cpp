@@ -253,6 +253,39 @@ TEST(BlowUp, AParticleFlungAcrossTheBoxStopsTheStep) {
   }
 }
 
+TEST(BlowUp, ANaNFromCoincidentCentresStopsTheNextStep) {
+  // Two disks with the same centre: the contact normal is 0/0 and every number that
+  // touches it becomes NaN. The skin check's maxima would drop a NaN (max and min
+  // comparisons are false); they keep it, and the next step reports it.
+  for (KernelIsa isa : {KernelIsa::reference, KernelIsa::automatic}) {
+    test::Scene scene = test::lattice_scene(8, 8, 1.15, 0.02, 0.01, 0.01, 5);
+    scene.particles.x[1] = scene.particles.x[0];
+    scene.particles.y[1] = scene.particles.y[0];
+    EngineSettings s;
+    s.kernel = isa;
+    Simulation sim(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, 1e-3, s.dt), s);
+    sim.setup();
+    try {
+      sim.run(50);
+      FAIL() << "the NaN went unnoticed";
+    } catch (const NumericalInstability& e) {
+      EXPECT_EQ(e.step(), 1) << e.what();
+    }
+  }
+}
+
+TEST(BlowUp, DisplacementMaximaKeepANaN) {
+  DisplacementMaxima m;
+  m.add(0.5);
+  m.add(std::nan(""));
+  m.add(2.0);
+  EXPECT_TRUE(std::isnan(m.first));
+  DisplacementMaxima other;
+  other.add(3.0);
+  other.merge(m);
+  EXPECT_TRUE(std::isnan(other.first));
+}
+
 TEST(BlowUp, WrappingAFarOrNonFiniteParticleThrowsInsteadOfLooping) {
   const LeesEdwardsBox box(10.0, 10.0, 1e-3, 0.05);
   for (double y : {1e300, std::nan(""), 5e4}) {
