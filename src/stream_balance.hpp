@@ -6,9 +6,10 @@
 // evenly, the fast thread then waited at the step's barrier for a fifth of the step.
 // Which thread integrates which particles changes no result (every particle gets the same
 // operations in the same order whichever thread runs it, stream_schedule.hpp), so the
-// split can follow the threads' measured speed: the balancer moves one chunk at a time
-// across a thread boundary, towards the thread that reached the barrier earlier, when the
-// measured busy times say the slower side gets shorter by more than the hysteresis. (The
+// split can follow the threads' measured speed: every kPeriod steps the balancer moves
+// each thread boundary half-way (else all the way) to where the measured busy times say
+// both sides would reach the barrier together, if the slower side gets shorter by more
+// than the hysteresis. (The
 // deferred runs after the barrier are shared out evenly by the schedule itself.)
 #pragma once
 

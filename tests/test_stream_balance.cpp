@@ -86,6 +86,25 @@ TEST(StreamBalancer, KeepsAChunkOnEveryThreadAndBalancesEveryBoundary) {
   EXPECT_EQ(b.split().back(), 12u);
 }
 
+TEST(StreamBalancer, ConvergesInAFewPeriodsWithManyChunks) {
+  // N = 1M has 512 chunks of 2048 particles: one chunk per decision would take dozens of
+  // periods to follow a 30 % slower thread; half-way moves take a few.
+  const std::vector<double> cost = {1.0, 1.3}, fixed = {0.0, 0.0};
+  StreamBalancer b;
+  b.reset(2, 512);
+  const double even = slowest(b, cost, fixed);
+  for (int p = 0; p < 8; ++p) run_period(b, cost, fixed);
+  // Optimum: c = 512 * 1.3 / 2.3 = 289.4 chunks on the fast thread, time 289.4; the
+  // balancer stops where a move would gain less than the hysteresis.
+  const double optimum = 512.0 * 1.3 / 2.3;
+  EXPECT_LT(slowest(b, cost, fixed), (1.0 + 2.0 * StreamBalancer::kHysteresis) * optimum);
+  EXPECT_LT(slowest(b, cost, fixed), 0.92 * even);
+  // And stays: balanced within the hysteresis, no more moves.
+  const std::vector<std::size_t> split = b.split();
+  for (int p = 0; p < 10; ++p) run_period(b, cost, fixed);
+  EXPECT_LE(std::max(b.split()[1], split[1]) - std::min(b.split()[1], split[1]), 1u);
+}
+
 TEST(StreamBalancer, ResetForgetsTheSplit) {
   StreamBalancer b;
   b.reset(2, 32);
