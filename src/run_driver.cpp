@@ -23,6 +23,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -399,13 +400,17 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
   // Nothing non-finite is written: no dump frame or observables row of a broken state, and
   // no checkpoint or final data replacing the last good one. The displacement check of
   // every step catches blow-ups and NaN positions; this O(N) scan per output is the last
-  // line (a NaN velocity, say, that has not moved a particle yet).
+  // line (a NaN velocity, say, that has not moved a particle yet). Once per step: a step
+  // with a dump frame, an observables row and a checkpoint scans once.
+  std::int64_t finite_step = std::numeric_limits<std::int64_t>::min();
   const auto require_finite_state = [&]() {
+    if (finite_step == sim->step_count()) return;
     const std::size_t a = first_non_finite(sim->particles());
     if (a < sim->particles().size())
       throw NumericalInstability(sim->step_count(),
                                  fmt::format("particle id {} has a non-finite position or velocity",
                                              sim->particles().id[a]));
+    finite_step = sim->step_count();
   };
   const auto write_dump = [&](std::int64_t step) {
     require_finite_state();
@@ -511,9 +516,9 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
         fmt::format("{}.\n  The run stopped; outputs written before this step are kept and {}.\n  "
                     "dt = {:g} is below the stability limit {:.4g} of one contact, but a particle "
                     "pressed by several neighbours oscillates faster than one contact (twice the "
-                    "frequency squared in a compressed chain): reduce integrate.dt (the paper uses "
-                    "0.05, t_c / {:.3g}), or check the contact parameters and the initial overlaps",
-                    e.what(), kept, p.dt, stab.dt_limit(), stab.normal.contact_time() / 0.05));
+                    "frequency squared in a compressed chain): reduce integrate.dt (now t_c / "
+                    "{:.3g}), or check the contact parameters and the initial overlaps",
+                    e.what(), kept, p.dt, stab.dt_limit(), stab.normal.contact_time() / p.dt));
   }
   const double loop_seconds = elapsed();
 
