@@ -245,12 +245,13 @@ void BM_Drift(benchmark::State& state) {
 void BM_KickDrift(benchmark::State& state) {
   const Scene& s = scene();
   Particles p = s.particles;
-  DisplacementMaxima maxima;
+  SkinMaxima maxima;
+  const DisplacementReference build{s.build_x.data(), s.build_y.data(), s.strain_since_build};
   for (auto _ : state) {
     kick_drift(0, p.size(), s.settings.dt, p.half_dt_over_mass.data(),
                p.half_dt_over_inertia.data(), p.fx.data(), p.fy.data(), p.torque.data(),
-               p.vx.data(), p.vy.data(), p.omega.data(), p.x.data(), p.y.data(),
-               s.build_x.data(), s.build_y.data(), s.strain_since_build, maxima);
+               p.vx.data(), p.vy.data(), p.omega.data(), p.x.data(), p.y.data(), build,
+               DisplacementReference{}, maxima);
     benchmark::DoNotOptimize(maxima);
     benchmark::ClobberMemory();
   }

@@ -22,21 +22,21 @@ struct ParticlePassArgs {
   PairRecordView records{};
   const double* radius = nullptr;
   double drag = 0.0;
-  // Opening half kick + drift (when `open`), skin measurement against x0, y0 (may be null),
-  // and the kinematic rows.
+  // Opening half kick + drift (when `open`), skin measurements against the Verlet list's
+  // build and the near list's prune (either may be without positions), and the kinematic
+  // rows.
   bool open = false;
   double dt = 0.0;
   const double* half_dt_over_mass = nullptr;
   const double* half_dt_over_inertia = nullptr;
   double *fx = nullptr, *fy = nullptr, *torque = nullptr;
   double *vx = nullptr, *vy = nullptr, *omega = nullptr, *x = nullptr, *y = nullptr;
-  const double *x0 = nullptr, *y0 = nullptr;
-  double gamma = 0.0;
+  DisplacementReference list_reference{}, near_reference{};
   double* rows = nullptr;
 };
 
 inline void particle_pass(const ParticlePassArgs& a, std::size_t begin, std::size_t end,
-                          DisplacementMaxima& maxima) {
+                          SkinMaxima& maxima) {
   if (a.reduce) {
     reduce_pair_forces(a.records, a.radius, a.fx, a.fy, a.torque, begin, end);
     if (a.drag != 0.0) {
@@ -52,19 +52,17 @@ inline void particle_pass(const ParticlePassArgs& a, std::size_t begin, std::siz
   }
   if (a.open) {
     kick_drift(begin, end, a.dt, a.half_dt_over_mass, a.half_dt_over_inertia, a.fx, a.fy,
-               a.torque, a.vx, a.vy, a.omega, a.x, a.y, a.x0, a.y0, a.gamma, maxima);
+               a.torque, a.vx, a.vy, a.omega, a.x, a.y, a.list_reference, a.near_reference,
+               maxima);
     pack_kinematic_rows(begin, end, a.x, a.y, a.vx, a.vy, a.rows);
   }
 }
 
-using ParticlePassFn = void (*)(const ParticlePassArgs&, std::size_t, std::size_t,
-                                DisplacementMaxima&);
+using ParticlePassFn = void (*)(const ParticlePassArgs&, std::size_t, std::size_t, SkinMaxima&);
 
-void particle_pass_baseline(const ParticlePassArgs&, std::size_t, std::size_t,
-                            DisplacementMaxima&);
-void particle_pass_avx2(const ParticlePassArgs&, std::size_t, std::size_t, DisplacementMaxima&);
-void particle_pass_avx512(const ParticlePassArgs&, std::size_t, std::size_t,
-                          DisplacementMaxima&);
+void particle_pass_baseline(const ParticlePassArgs&, std::size_t, std::size_t, SkinMaxima&);
+void particle_pass_avx2(const ParticlePassArgs&, std::size_t, std::size_t, SkinMaxima&);
+void particle_pass_avx512(const ParticlePassArgs&, std::size_t, std::size_t, SkinMaxima&);
 
 /// The pass compiled for the ISA that `isa` resolves to (reference and SSE2: baseline).
 ParticlePassFn select_particle_pass(KernelIsa isa);

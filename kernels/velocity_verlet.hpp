@@ -54,25 +54,62 @@ struct DisplacementMaxima {
   }
 };
 
-/// First half of a velocity-Verlet step fused in one pass: half kick, drift, and the
-/// non-affine displacement since the list build, u = (x - x0 - gamma y0, y - y0), with gamma
-/// the strain accumulated since the build. x0 may be null (no list yet): no measurement.
-inline void kick_drift(std::size_t begin, std::size_t end, double dt,
-                       const double* half_dt_over_mass, const double* half_dt_over_inertia,
-                       const double* fx, const double* fy, const double* torque, double* vx,
-                       double* vy, double* omega, double* x, double* y, const double* x0,
-                       const double* y0, double gamma, DisplacementMaxima& maxima) {
-  half_kick(begin, end, half_dt_over_mass, half_dt_over_inertia, fx, fy, torque, vx, vy, omega);
-  if (!x0) {
-    drift(begin, end, dt, vx, vy, x, y);
-    return;
+/// The affine reference of a skin measurement: positions at a list build (after its wrap)
+/// and the strain accumulated since. Without positions (x0 null) nothing is measured.
+struct DisplacementReference {
+  const double* x0 = nullptr;
+  const double* y0 = nullptr;
+  double gamma = 0.0;
+};
+
+/// One pass's measurements for the two lists the skin checks watch: the Verlet list and
+/// its pruned near list (near_list.hpp).
+struct SkinMaxima {
+  DisplacementMaxima list, near;
+  void merge(const SkinMaxima& o) {
+    list.merge(o.list);
+    near.merge(o.near);
   }
-  // Per-lane top two, branch-free (max/min), so the loop vectorises; merged at the end.
-  // The max/min selections drop NaNs, so each lane also sums its displacements: the sum is
-  // NaN if any was (it is used for nothing else).
+};
+
+namespace detail {
+/// Per-lane top two of the squared displacements against one reference, branch-free
+/// (max/min) so that the loop vectorises. The max/min selections drop NaNs, so each lane
+/// also sums its displacements: the sum is NaN if any was (it is used for nothing else).
+template <std::size_t L>
+struct LaneMaxima {
+  double first[L] = {}, second[L] = {}, nan_guard[L] = {};
+  void add(std::size_t l, double u2) {
+    const double hi = first[l] > u2 ? first[l] : u2;
+    const double lo = first[l] > u2 ? u2 : first[l];
+    second[l] = second[l] > lo ? second[l] : lo;
+    first[l] = hi;
+    nan_guard[l] += u2;
+  }
+  void merge_into(DisplacementMaxima& m) const {
+    for (std::size_t l = 0; l < L; ++l) {
+      m.add(first[l]);
+      m.add(second[l]);
+      if (nan_guard[l] != nan_guard[l]) m.add(nan_guard[l]);
+    }
+  }
+};
+
+inline double non_affine_displacement_sq(double x, double y, const DisplacementReference& r,
+                                         std::size_t k) {
+  const double ux = x - r.x0[k] - r.gamma * r.y0[k];
+  const double uy = y - r.y0[k];
+  return ux * ux + uy * uy;
+}
+
+/// Drift x += dt v over [begin, end) with the displacement against `list` and, if
+/// `Near`, against `near` too.
+template <bool Near>
+void drift_measured(std::size_t begin, std::size_t end, double dt, const double* vx,
+                    const double* vy, double* x, double* y, const DisplacementReference& list,
+                    const DisplacementReference& near, SkinMaxima& maxima) {
   constexpr std::size_t L = 8;
-  double first[L] = {0, 0, 0, 0, 0, 0, 0, 0}, second[L] = {0, 0, 0, 0, 0, 0, 0, 0};
-  double nan_guard[L] = {0, 0, 0, 0, 0, 0, 0, 0};
+  LaneMaxima<L> lanes_list, lanes_near;
   std::size_t a = begin;
   for (; a + L <= end; a += L) {
 #pragma omp simd
@@ -80,27 +117,38 @@ inline void kick_drift(std::size_t begin, std::size_t end, double dt,
       const std::size_t k = a + l;
       x[k] += dt * vx[k];
       y[k] += dt * vy[k];
-      const double ux = x[k] - x0[k] - gamma * y0[k];
-      const double uy = y[k] - y0[k];
-      const double u2 = ux * ux + uy * uy;
-      const double hi = first[l] > u2 ? first[l] : u2;
-      const double lo = first[l] > u2 ? u2 : first[l];
-      second[l] = second[l] > lo ? second[l] : lo;
-      first[l] = hi;
-      nan_guard[l] += u2;
+      lanes_list.add(l, non_affine_displacement_sq(x[k], y[k], list, k));
+      if constexpr (Near) lanes_near.add(l, non_affine_displacement_sq(x[k], y[k], near, k));
     }
   }
   for (; a < end; ++a) {
     x[a] += dt * vx[a];
     y[a] += dt * vy[a];
-    const double ux = x[a] - x0[a] - gamma * y0[a];
-    const double uy = y[a] - y0[a];
-    maxima.add(ux * ux + uy * uy);
+    maxima.list.add(non_affine_displacement_sq(x[a], y[a], list, a));
+    if constexpr (Near) maxima.near.add(non_affine_displacement_sq(x[a], y[a], near, a));
   }
-  for (std::size_t l = 0; l < L; ++l) {
-    maxima.add(first[l]);
-    maxima.add(second[l]);
-    if (nan_guard[l] != nan_guard[l]) maxima.add(nan_guard[l]);
+  lanes_list.merge_into(maxima.list);
+  if constexpr (Near) lanes_near.merge_into(maxima.near);
+}
+}  // namespace detail
+
+/// First half of a velocity-Verlet step fused in one pass: half kick, drift, and the
+/// non-affine displacements u = (x - x0 - gamma y0, y - y0) against the Verlet list's build
+/// (`list`) and the near list's prune (`near`), each skipped without reference positions
+/// (the near one is only measured with the list's).
+inline void kick_drift(std::size_t begin, std::size_t end, double dt,
+                       const double* half_dt_over_mass, const double* half_dt_over_inertia,
+                       const double* fx, const double* fy, const double* torque, double* vx,
+                       double* vy, double* omega, double* x, double* y,
+                       const DisplacementReference& list, const DisplacementReference& near,
+                       SkinMaxima& maxima) {
+  half_kick(begin, end, half_dt_over_mass, half_dt_over_inertia, fx, fy, torque, vx, vy, omega);
+  if (!list.x0) {
+    drift(begin, end, dt, vx, vy, x, y);
+  } else if (near.x0) {
+    detail::drift_measured<true>(begin, end, dt, vx, vy, x, y, list, near, maxima);
+  } else {
+    detail::drift_measured<false>(begin, end, dt, vx, vy, x, y, list, near, maxima);
   }
 }
 

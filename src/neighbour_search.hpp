@@ -19,6 +19,9 @@ struct NeighbourSettings {
   double skin = 0.2;                ///< list cutoff is R_i + R_j + skin
   bool rebuild_every_step = false;  ///< for tests: rebuild at every force evaluation
   int sort_every = 0;               ///< re-sort particles by cell every n-th rebuild (0: never)
+  /// Inner skin of the near list the kernels run on between builds (near_list.hpp); 0: the
+  /// kernels run on the whole list. Must be below `skin` to prune anything.
+  double near_skin = 0.05;
 };
 
 class NeighbourSearch {

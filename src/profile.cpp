@@ -52,7 +52,7 @@ const std::vector<SectionSchema>& schema() {
       {"contact", {"kn", "kt", "gamma_n", "gamma_t", "mu", "dampflag", "damping"}},
       {"integrate", {"dt", "inertia", "kernel"}},
       {"shear", {"rate"}},
-      {"neighbour", {"skin", "sort_every"}},
+      {"neighbour", {"skin", "near_skin", "sort_every"}},
       {"run", {"steps", "threads"}},
       {"output.dump", {"file", "every", "columns"}},
       {"output.observables", {"file", "every"}},
@@ -738,6 +738,15 @@ void Validator::run(const Value& doc) {
   out_.rate = number(lookup(doc, "shear"), "shear", "rate", out_.rate, kAnyFinite);
   const Value* nb = lookup(doc, "neighbour");
   out_.skin = number(nb, "neighbour", "skin", out_.skin, kPositive);
+  out_.near_skin = number(nb, "neighbour", "near_skin", out_.near_skin, kNonNegative);
+  if (out_.near_skin >= out_.skin) {
+    const Value* at = get(nb, "neighbour", "near_skin");
+    if (!at) at = get(nb, "neighbour", "skin");
+    fail(*at, at == get(nb, "neighbour", "skin") ? "neighbour.skin" : "neighbour.near_skin",
+         "neighbour.near_skin (" + format_double(out_.near_skin) +
+             ") must be below neighbour.skin (" + format_double(out_.skin) +
+             "): the near list is pruned from the Verlet list; 0 turns pruning off");
+  }
   out_.sort_every = static_cast<int>(
       integer(nb, "neighbour", "sort_every", out_.sort_every, 0, std::numeric_limits<int>::max()));
   const Value* run = lookup(doc, "run");
@@ -857,7 +866,8 @@ std::string resolved_profile_toml(const RunProfile& p) {
   s << "\n[integrate]\ndt = " << format_double(p.dt)
     << "\ninertia = " << (p.inertia == InertiaShape::disc ? "\"disc\"" : "\"sphere\"") << "\n";
   s << "\n[shear]\nrate = " << format_double(p.rate) << "\n";
-  s << "\n[neighbour]\nskin = " << format_double(p.skin) << "\nsort_every = " << p.sort_every
+  s << "\n[neighbour]\nskin = " << format_double(p.skin)
+    << "\nnear_skin = " << format_double(p.near_skin) << "\nsort_every = " << p.sort_every
     << "\n";
   s << "\n[run]\nsteps = " << p.steps << "\nthreads = " << p.threads << "\n";
   if (p.dump) {

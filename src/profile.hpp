@@ -79,6 +79,7 @@ struct RunProfile {
   double rate = 0.0;              ///< true strain rate, any real (0 allowed)
   // [neighbour]
   double skin = 0.2;              ///< > 0
+  double near_skin = 0.05;        ///< >= 0 and < skin; 0: no near list (near_list.hpp)
   int sort_every = 20;            ///< >= 0, rebuilds between particle re-sorts
   // [run]
   std::int64_t steps = 0;         ///< >= 0

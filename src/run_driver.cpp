@@ -258,6 +258,7 @@ EngineSettings engine_settings(const RunProfile& p) {
   s.inertia = p.inertia;
   s.dt = p.dt;
   s.neighbours.skin = p.skin;
+  s.neighbours.near_skin = p.near_skin;
   s.neighbours.sort_every = p.sort_every;
   s.viscous_damping = 0.0;
   s.kernel = p.kernel;
@@ -541,11 +542,13 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
   report.ns_per_particle_step =
       total > 0 ? 1e9 * loop_seconds / (static_cast<double>(total) * static_cast<double>(n)) : 0.0;
   report.neighbour_builds = sim->neighbour_search().builds();
+  report.near_list_prunes = sim->near_list().prunes();
   if (log) {
     *log << fmt::format(
         "done: {} steps in {} ({:.3g} ns per particle-step), {} neighbour-list "
-        "builds",
-        total, format_seconds(loop_seconds), report.ns_per_particle_step, report.neighbour_builds);
+        "builds, {} near-list prunes",
+        total, format_seconds(loop_seconds), report.ns_per_particle_step, report.neighbour_builds,
+        report.near_list_prunes);
     const StreamBalancer& b = sim->stream_balancer();
     if (b.threads() > 1) {
       // Unequal shares mean unequal cores (a busy neighbour on a shared host).

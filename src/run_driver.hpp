@@ -41,6 +41,7 @@ struct RunReport {
   double wall_seconds = 0;          ///< the step loop, outputs included
   double ns_per_particle_step = 0;  ///< wall time of the loop / (steps * particles)
   std::int64_t neighbour_builds = 0;
+  std::int64_t near_list_prunes = 0;  ///< near_list.hpp (0 with neighbour.near_skin = 0)
 };
 
 /// Run `profile`. Throws InputError for anything wrong with the profile, its inputs or

@@ -41,6 +41,7 @@ void Simulation::maybe_rebuild(std::int64_t geometry_step, std::int64_t state_st
                              : search_.needs_rebuild(particles_, box_, geometry_step);
     displacement_valid_ = false;
     if (!rebuild) return;
+    retire_near_list();  // the rebuild carries the histories over from list_
     const NeighbourSearch::WrapResult w = search_.rebuild(particles_, box_, geometry_step, list_);
     crossings_ += w.crossings;
     list_grouped_ = true;  // rebuild() groups by owner
@@ -53,11 +54,43 @@ void Simulation::maybe_rebuild(std::int64_t geometry_step, std::int64_t state_st
   }
 }
 
-ShiftTable Simulation::prepare_force_evaluation(std::int64_t state_step) {
+ShiftTable Simulation::prepare_force_evaluation(std::int64_t state_step, bool prune) {
   maybe_rebuild(step_, state_step);
   refresh_kinematic_rows();
-  return ShiftTable::make(box_.lx(), box_.ly(), search_.list_offset(box_, step_),
-                          box_.boundary_velocity());
+  const ShiftTable shifts = ShiftTable::make(box_.lx(), box_.ly(),
+                                             search_.list_offset(box_, step_),
+                                             box_.boundary_velocity());
+  if (prune && settings_.neighbours.near_skin > 0.0)
+    maybe_prune(shifts);
+  else
+    retire_near_list();
+  return shifts;
+}
+
+void Simulation::maybe_prune(const ShiftTable& shifts) {
+  const double near_skin = settings_.neighbours.near_skin;
+  const bool valid = near_.active() && near_displacement_valid_ &&
+                     !near_.expired(near_displacement_,
+                                    (search_.list_offset(box_, step_) - near_.offset()) / box_.ly(),
+                                    search_.build_state().max_radius, near_skin);
+  near_displacement_valid_ = false;
+  if (valid) return;
+  retire_near_list();  // list_ must hold the current histories
+  ensure_owner_groups();
+  near_.prune(list_, particles_, shifts, near_skin, search_.list_offset(box_, step_));
+  near_schedule_stale_ = true;
+}
+
+void Simulation::sync_verlet_list() const {
+  if (!list_behind_) return;
+  near_.write_back(list_);
+  list_behind_ = false;
+}
+
+void Simulation::retire_near_list() {
+  sync_verlet_list();
+  near_.deactivate();
+  near_displacement_valid_ = false;
 }
 
 ParticleView Simulation::particle_view() const {
@@ -134,19 +167,24 @@ ParticlePassArgs particle_pass_args(Particles& p, const VerletList& list, double
 bool Simulation::set_skin_reference(ParticlePassArgs& args, std::int64_t geometry_step) const {
   const NeighbourSearch::BuildState& build = search_.build_state();
   const bool reference = build.built && build.x.size() == particles_.size();
-  args.x0 = reference ? build.x.data() : nullptr;
-  args.y0 = reference ? build.y.data() : nullptr;
-  args.gamma = reference ? search_.strain_since_build(box_, geometry_step) : 0.0;
-  return reference;
+  args.list_reference = DisplacementReference{};
+  args.near_reference = DisplacementReference{};
+  if (!reference) return false;
+  args.list_reference = DisplacementReference{build.x.data(), build.y.data(),
+                                              search_.strain_since_build(box_, geometry_step)};
+  if (near_.active())
+    args.near_reference =
+        near_.reference((search_.list_offset(box_, geometry_step) - near_.offset()) / box_.ly());
+  return true;
 }
 
 void Simulation::kick_drift() {
   Particles& p = particles_;
   const std::int64_t n = static_cast<std::int64_t>(p.size());
   const std::int64_t chunks = (n + kChunkParticles - 1) / kChunkParticles;
-  std::vector<DisplacementMaxima>& per_chunk = chunk_maxima_;
+  std::vector<SkinMaxima>& per_chunk = chunk_maxima_;
   kinematic_rows_.resize(kKinematicRow * padded_size(p.size()));
-  per_chunk.assign(static_cast<std::size_t>(chunks), DisplacementMaxima{});
+  per_chunk.assign(static_cast<std::size_t>(chunks), SkinMaxima{});
   ParticlePassArgs args = particle_pass_args(particles_, list_, kinematic_rows_.data(), settings_);
   args.open = true;
   // The displacement is measured for the geometry of the coming force evaluation.
@@ -158,13 +196,20 @@ void Simulation::kick_drift() {
                    per_chunk[static_cast<std::size_t>(k)]);
   }
   rows_current_ = true;
-  displacement_ = DisplacementMaxima{};
-  for (const auto& m : per_chunk) displacement_.merge(m);  // order-independent maxima
-  displacement_valid_ = reference;
+  take_maxima(per_chunk, reference);
+}
+
+void Simulation::take_maxima(const std::vector<SkinMaxima>& maxima, bool measured) {
+  SkinMaxima all;
+  for (const auto& m : maxima) all.merge(m);  // order-independent maxima
+  displacement_ = all.list;
+  displacement_valid_ = measured;
+  near_displacement_ = all.near;
+  near_displacement_valid_ = measured && near_.active();
 }
 
 void Simulation::compute_pair_records(BlockRecorder* recorder) {
-  const ShiftTable shifts = prepare_force_evaluation(step_);
+  const ShiftTable shifts = prepare_force_evaluation(step_, false);
   const std::size_t npairs = list_.size();
   const std::size_t blocks = recording_blocks(npairs);
   const ContactKernelFn kernel =
@@ -207,25 +252,31 @@ void Simulation::ensure_owner_groups() {
 }
 
 void Simulation::streamed_step(bool open_next, BlockRecorder* recorder) {
-  const ShiftTable shifts = prepare_force_evaluation(step_ + 1);  // positions of step n + 1
+  // Positions of step n + 1; a recording step runs on the whole list (its records name
+  // the Verlet list's pairs, and its sums come out the same however the list was pruned).
+  const ShiftTable shifts = prepare_force_evaluation(step_ + 1, recorder == nullptr);
   Particles& p = particles_;
   const std::size_t n = p.size();
   const int threads = omp_get_max_threads();
   const std::size_t chunk = stream_chunk(n, threads), chunks_now = (n + chunk - 1) / chunk;
   if (balancer_.threads() != threads || balancer_.chunks() != chunks_now) {
     balancer_.reset(threads, chunks_now);
-    schedule_stale_ = true;
+    schedule_stale_ = near_schedule_stale_ = true;
   }
-  if (schedule_stale_ || schedule_.threads != threads || schedule_.particles != n) {
+  const bool near = near_.active();
+  VerletList& list = active_list();
+  StreamSchedule& plan = near ? near_schedule_ : schedule_;
+  bool& stale = near ? near_schedule_stale_ : schedule_stale_;
+  if (stale || plan.threads != threads || plan.particles != n) {
     // Kernel calls start at multiples of kRecordingBlock, so that a recording step's
     // blocks are never split between calls (nor threads).
-    schedule_ = make_stream_schedule(list_, n, threads, chunk, kRecordingBlock, balancer_.split());
-    schedule_stale_ = false;
+    plan = make_stream_schedule(list, n, threads, chunk, kRecordingBlock, balancer_.split());
+    stale = false;
   }
-  const StreamSchedule& s = schedule_;
+  const StreamSchedule& s = plan;
   const std::size_t chunks = s.chunks();
 
-  ParticlePassArgs args = particle_pass_args(p, list_, kinematic_rows_.data(), settings_);
+  ParticlePassArgs args = particle_pass_args(p, list, kinematic_rows_.data(), settings_);
   args.reduce = true;
   args.kick_after_reduce = true;
   args.open = open_next;
@@ -233,15 +284,16 @@ void Simulation::streamed_step(bool open_next, BlockRecorder* recorder) {
   // geometry of the next force evaluation.
   const bool reference = set_skin_reference(args, step_ + 1);
   // One slot per chunk, then one per thread for its deferred runs.
-  std::vector<DisplacementMaxima>& maxima = chunk_maxima_;
-  maxima.assign(chunks + static_cast<std::size_t>(threads), DisplacementMaxima{});
+  std::vector<SkinMaxima>& maxima = chunk_maxima_;
+  maxima.assign(chunks + static_cast<std::size_t>(threads), SkinMaxima{});
 
   const ContactKernelFn kernel =
       recorder ? select_contact_kernel(settings_.kernel, true, recorder->recording())
                : update_kernel_;
-  if (recorder) recorder->begin(recording_blocks(list_.size()), threads);
+  if (recorder) recorder->begin(recording_blocks(list.size()), threads);
   // The schedule's pair ranges start at block boundaries (made with kRecordingBlock).
-  const KernelCalls calls{kernel, recorder, particle_view(), list_.view(), &shifts, &settings_};
+  const KernelCalls calls{kernel, recorder, particle_view(), list.view(), &shifts, &settings_};
+  list_behind_ = near;
   auto own_chunks = [&](int t) {
     for (std::size_t k = s.chunk_begin[t]; k < s.chunk_begin[t + 1]; ++k) {
       calls(t, s.pair_begin[k], s.pair_begin[k + 1]);
@@ -275,10 +327,9 @@ void Simulation::streamed_step(bool open_next, BlockRecorder* recorder) {
     }
   }
   rows_current_ = open_next;
-  displacement_ = DisplacementMaxima{};
-  for (const auto& m : maxima) displacement_.merge(m);  // order-independent maxima
-  displacement_valid_ = open_next && reference;
-  if (balancer_.end_step()) schedule_stale_ = true;  // a new split: same results, new plan
+  take_maxima(maxima, open_next && reference);
+  // A new split: same results, new plans.
+  if (balancer_.end_step()) schedule_stale_ = near_schedule_stale_ = true;
 }
 
 void Simulation::refresh_kinematic_rows() {
@@ -304,7 +355,7 @@ void Simulation::reduce() {
   args.open = false;
 #pragma omp parallel for schedule(static)
   for (std::int64_t k = 0; k < chunks; ++k) {
-    DisplacementMaxima unused;
+    SkinMaxima unused;
     const std::int64_t b = k * kChunkParticles;
     particle_pass_(args, static_cast<std::size_t>(b), chunk_end(b, n), unused);
   }
@@ -327,12 +378,16 @@ void Simulation::set_shear_rate(double rate) {
 }
 
 Simulation::Snapshot Simulation::snapshot() const {
+  sync_verlet_list();
   return Snapshot{particles_, list_, search_.build_state(), step_, crossings_, forces_valid_};
 }
 
 void Simulation::restore(Snapshot s) {
   particles_ = std::move(s.particles);
   particles_.update_integration_factors(settings_.dt, settings_.inertia);
+  near_.deactivate();  // pruned from the list being replaced
+  list_behind_ = false;
+  near_displacement_valid_ = false;
   list_ = std::move(s.list);
   list_.update_pair_constants(particles_.mass.data(), particles_.radius.data());
   list_grouped_ = false;  // a list from an older version may be grouped differently

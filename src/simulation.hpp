@@ -24,6 +24,7 @@
 #include "contact_law.hpp"
 #include "kinematic_rows.hpp"
 #include "lees_edwards_box.hpp"
+#include "near_list.hpp"
 #include "neighbour_search.hpp"
 #include "pair_force_reduction.hpp"
 #include "particle_pass.hpp"
@@ -191,17 +192,27 @@ class Simulation {
   /// unique); contacts between particles that remain keep their history.
   Particles& mutable_particles() {
     forces_valid_ = false;
+    retire_near_list();
     search_.keep_histories_by_id(particles_, list_);
     return particles_;
   }
   const LeesEdwardsBox& box() const { return box_; }
   const EngineSettings& settings() const { return settings_; }
-  const VerletList& verlet_list() const { return list_; }
+  /// The whole Verlet list, with the histories and force records of the last evaluation
+  /// (brought up to date from the near list the kernels ran on, if they did: so not to be
+  /// called concurrently with another call on the same Simulation).
+  const VerletList& verlet_list() const {
+    sync_verlet_list();
+    return list_;
+  }
   /// Mutable access: the next run() checks the owner grouping of the pairs (and regroups).
   VerletList& mutable_verlet_list() {
+    retire_near_list();
     list_grouped_ = false;
     return list_;
   }
+  /// The near list (near_list.hpp): active while the kernels run on it.
+  const NearList& near_list() const { return near_; }
   /// The streamed step's split of particle chunks between threads (stream_balance.hpp).
   const StreamBalancer& stream_balancer() const { return balancer_; }
   const NeighbourSearch& neighbour_search() const { return search_; }
@@ -252,14 +263,20 @@ class Simulation {
   /// Before the kernel runs: rebuild if due, refresh stale rows; the image shifts of the
   /// geometry (that of step n for the evaluation made during step n + 1, whose positions
   /// are those of `state_step` = n + 1).
-  ShiftTable prepare_force_evaluation(std::int64_t state_step);
+  /// With `prune`, the kernels may run on the near list (not for a recording or setup
+  /// evaluation, which run on the Verlet list).
+  ShiftTable prepare_force_evaluation(std::int64_t state_step, bool prune);
   ParticleView particle_view() const;
   /// First half of a step: opening half kick, drift, skin measurement, kinematic rows.
   void kick_drift();
   /// Point the pass's skin measurement at the build positions, with the strain since the
   /// build at `geometry_step`; false (no measurement) if there is no build for these
   /// particles.
+  /// The near list's reference too while it is active.
   bool set_skin_reference(ParticlePassArgs& args, std::int64_t geometry_step) const;
+  /// Keep a pass's maxima (merged over its chunks) for the next skin checks; `measured`:
+  /// the pass measured against the current references.
+  void take_maxima(const std::vector<SkinMaxima>& maxima, bool measured);
   /// The per-particle reduction of the records, without a kick (evaluate_forces).
   void reduce();
   void refresh_kinematic_rows();
@@ -269,16 +286,31 @@ class Simulation {
   void streamed_step(bool open_next, BlockRecorder* recorder);
   /// Regroup the list by owner if it is not (after restore() or mutable access).
   void ensure_owner_groups();
+  /// Before a force evaluation on the near list: prune it again if it is not active or its
+  /// check fires (near_list.hpp).
+  void maybe_prune(const ShiftTable& shifts);
+  /// The list the kernels run on: the near list if active, else the Verlet list.
+  VerletList& active_list() { return near_.active() ? near_.list() : list_; }
+  /// Copy the near list's histories and records into the Verlet list if it is behind.
+  void sync_verlet_list() const;
+  /// Sync, then run the kernels on the Verlet list until the next prune.
+  void retire_near_list();
 
   Particles particles_;
   LeesEdwardsBox box_;
   EngineSettings settings_;
   NeighbourSearch search_;
-  VerletList list_;
+  // The Verlet list; mutable for verlet_list() const, which brings its histories and
+  // records up to date from the near list (sync_verlet_list).
+  mutable VerletList list_;
+  NearList near_;              ///< pruned from list_ between builds (near_list.hpp)
+  mutable bool list_behind_ = false;  ///< the kernels ran on near_ since its last write-back
+  DisplacementMaxima near_displacement_;  ///< against the near list's reference
+  bool near_displacement_valid_ = false;
   ContactKernelFn update_kernel_ = nullptr, setup_kernel_ = nullptr;
   ParticlePassFn particle_pass_ = nullptr;  ///< per-particle passes for the kernel's ISA
   DisplacementMaxima displacement_;         ///< measured by kick_drift() for the rebuild decision
-  std::vector<DisplacementMaxima> chunk_maxima_;  ///< per-chunk scratch of the passes
+  std::vector<SkinMaxima> chunk_maxima_;    ///< per-chunk scratch of the passes
   bool displacement_valid_ = false;
   // (x, y, vx, vy) rows for the vector kernels (kinematic_rows.hpp), written by
   // kick_drift() and, when stale, before a force evaluation.
@@ -288,6 +320,8 @@ class Simulation {
   bool list_grouped_ = true;                  ///< list_ known to be grouped by owner
   bool schedule_stale_ = true;                ///< list_ changed since schedule_ was made
   StreamSchedule schedule_;                   ///< of list_, for schedule_.threads threads
+  bool near_schedule_stale_ = true;           ///< the same for the near list
+  StreamSchedule near_schedule_;
   StreamBalancer balancer_;                   ///< the schedule's split of chunks by thread
   std::int64_t step_ = 0;
   std::int64_t crossings_ = 0;

@@ -57,14 +57,22 @@ StreamSchedule make_stream_schedule(const VerletList& list, std::size_t n, int t
   s.pair_begin[chunks] = npairs;
 
   // A particle is deferred if one of its pairs lies before its thread's first kernel pair.
+  // (Over the threads: the schedule is remade at every list build and near-list prune.)
   std::vector<char> deferred(n, 0);
-  for (std::size_t t = 0; t < t_count; ++t) {
-    const std::size_t first_pair = s.pair_begin[s.chunk_begin[t]];
-    const std::size_t begin = std::min(s.chunk_begin[t] * chunk, n);
-    const std::size_t end = std::min(s.chunk_begin[t + 1] * chunk, n);
-    for (std::size_t a = begin; a < end; ++a)
-      for (std::uint32_t e = list.incident_start[a]; e < list.incident_start[a + 1]; ++e)
-        if ((list.incident[e] >> 1) < first_pair) {
+  std::vector<std::size_t> first_pair_of_chunk(chunks);
+  for (std::size_t t = 0; t < t_count; ++t)
+    for (std::size_t k = s.chunk_begin[t]; k < s.chunk_begin[t + 1]; ++k)
+      first_pair_of_chunk[k] = s.pair_begin[s.chunk_begin[t]];
+  const std::uint32_t* start = list.incident_start.data();
+  const std::uint32_t* incident = list.incident.data();
+  const std::int64_t chunk_count = static_cast<std::int64_t>(chunks);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < chunk_count; ++k) {
+    const std::size_t first_pair = first_pair_of_chunk[static_cast<std::size_t>(k)];
+    const std::size_t end = std::min((static_cast<std::size_t>(k) + 1) * chunk, n);
+    for (std::size_t a = static_cast<std::size_t>(k) * chunk; a < end; ++a)
+      for (std::uint32_t e = start[a]; e < start[a + 1]; ++e)
+        if ((incident[e] >> 1) < first_pair) {
           deferred[a] = 1;
           break;
         }

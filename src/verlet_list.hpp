@@ -40,6 +40,9 @@ struct VerletList {
   std::size_t size() const { return n_; }
   /// Resize the pair arrays to n pairs (padded); history and records zeroed.
   void resize(std::size_t n);
+  /// Set the pair count to n without touching the arrays: for a caller that sizes and fills
+  /// every array itself (NearList::prune).
+  void set_size(std::size_t n) { n_ = n; }
   PairView view() {
     return PairView{i.data(),         j.data(),       shift.data(),       history_x.data(),
                     history_y.data(), force_x.data(), force_y.data(), torque_unit.data(),

@@ -3,6 +3,7 @@
 // operation (no contraction), only the vector width differs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <vector>
 
@@ -16,7 +17,8 @@ namespace {
 struct PassOutput {
   Particles particles;
   std::vector<double> rows;
-  DisplacementMaxima maxima;
+  SkinMaxima maxima;
+  std::vector<double> x0, y0, xn, yn;  // the two references
 };
 
 /// One fused pass (reduce + closing kick + opening kick + drift + rows) over a sheared
@@ -30,19 +32,24 @@ PassOutput run_pass(ParticlePassFn pass) {
   PassOutput out{sim.particles(), {}, {}};
   Particles& p = out.particles;
   const VerletList& list = sim.verlet_list();
-  std::vector<double> x0(p.x.begin(), p.x.end()), y0(p.y.begin(), p.y.end());
-  for (std::size_t a = 0; a < p.size(); ++a) {  // a reference state slightly off
+  std::vector<double>&x0 = out.x0, &y0 = out.y0, &xn = out.xn, &yn = out.yn;
+  x0.assign(p.x.begin(), p.x.end());
+  y0.assign(p.y.begin(), p.y.end());
+  xn = x0;
+  yn = y0;
+  for (std::size_t a = 0; a < p.size(); ++a) {  // reference states slightly off
     x0[a] -= 1e-3 * static_cast<double>(a % 7);
     y0[a] += 1e-3 * static_cast<double>(a % 5);
+    xn[a] += 1e-3 * static_cast<double>(a % 3);
+    yn[a] -= 1e-3 * static_cast<double>(a % 11);
   }
   out.rows.assign(kKinematicRow * padded_size(p.size()), 0.0);
   ParticlePassArgs a = particle_pass_args(p, list, out.rows.data(), settings);
   a.reduce = true;
   a.kick_after_reduce = true;
   a.open = true;
-  a.x0 = x0.data();
-  a.y0 = y0.data();
-  a.gamma = 3e-4;
+  a.list_reference = DisplacementReference{x0.data(), y0.data(), 3e-4};
+  a.near_reference = DisplacementReference{xn.data(), yn.data(), -1e-4};
   // Two uneven ranges: the remainder loops run too.
   const std::size_t cut = p.size() / 3 + 1;
   pass(a, 0, cut, out.maxima);
@@ -56,7 +63,7 @@ bool same_bits(const aligned_vector<double>& a, const aligned_vector<double>& b)
 
 TEST(ParticlePass, EveryInstructionSetComputesTheBaselineBitwise) {
   const PassOutput base = run_pass(particle_pass_baseline);
-  ASSERT_GT(base.maxima.first, 0.0);
+  ASSERT_GT(base.maxima.list.first, 0.0);
   for (KernelIsa isa : {KernelIsa::avx2, KernelIsa::avx512}) {
     if (!isa_available(isa)) continue;
     const PassOutput v = run_pass(select_particle_pass(isa));
@@ -68,9 +75,38 @@ TEST(ParticlePass, EveryInstructionSetComputesTheBaselineBitwise) {
       EXPECT_TRUE(same_bits(*a, *b)) << isa_name(isa) << " " << name;
     EXPECT_EQ(std::memcmp(v.rows.data(), base.rows.data(), v.rows.size() * sizeof(double)), 0)
         << isa_name(isa) << " rows";
-    EXPECT_EQ(v.maxima.first, base.maxima.first) << isa_name(isa);
-    EXPECT_EQ(v.maxima.second, base.maxima.second) << isa_name(isa);
+    EXPECT_EQ(v.maxima.list.first, base.maxima.list.first) << isa_name(isa);
+    EXPECT_EQ(v.maxima.list.second, base.maxima.list.second) << isa_name(isa);
+    EXPECT_EQ(v.maxima.near.first, base.maxima.near.first) << isa_name(isa);
+    EXPECT_EQ(v.maxima.near.second, base.maxima.near.second) << isa_name(isa);
   }
+}
+
+/// The two largest squared displacements against a reference, the slow way.
+DisplacementMaxima top_two(const PassOutput& out, const std::vector<double>& x0,
+                           const std::vector<double>& y0, double gamma) {
+  std::vector<double> u2;
+  const Particles& p = out.particles;
+  for (std::size_t a = 0; a < p.size(); ++a) {
+    const double ux = p.x[a] - x0[a] - gamma * y0[a], uy = p.y[a] - y0[a];
+    u2.push_back(ux * ux + uy * uy);
+  }
+  std::sort(u2.begin(), u2.end());
+  DisplacementMaxima m;
+  m.first = u2.back();
+  m.second = u2[u2.size() - 2];
+  return m;
+}
+
+TEST(ParticlePass, MeasuresTheDisplacementsAgainstBothReferences) {
+  const PassOutput out = run_pass(particle_pass_baseline);
+  const DisplacementMaxima list = top_two(out, out.x0, out.y0, 3e-4);
+  const DisplacementMaxima near = top_two(out, out.xn, out.yn, -1e-4);
+  EXPECT_EQ(out.maxima.list.first, list.first);
+  EXPECT_EQ(out.maxima.list.second, list.second);
+  EXPECT_EQ(out.maxima.near.first, near.first);
+  EXPECT_EQ(out.maxima.near.second, near.second);
+  EXPECT_NE(list.first, near.first);  // the references really differ
 }
 
 TEST(ParticlePass, ReferenceAndSse2UseTheBaseline) {

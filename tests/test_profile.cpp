@@ -130,6 +130,7 @@ inertia = "sphere"
 rate = -3e-5
 [neighbour]
 skin = 0.3
+near_skin = 0.07
 sort_every = 0
 [run]
 steps = 1e3
@@ -166,6 +167,7 @@ file = "../final.data"
   EXPECT_EQ(p.inertia, InertiaShape::sphere);
   EXPECT_EQ(p.rate, -3e-5);
   EXPECT_EQ(p.skin, 0.3);
+  EXPECT_EQ(p.near_skin, 0.07);
   EXPECT_EQ(p.sort_every, 0);
   EXPECT_EQ(p.steps, 1000);  // an exactly integral float where an integer is expected
   EXPECT_EQ(p.threads, 2);
@@ -300,6 +302,12 @@ TEST(Profile, ErrorsNameFileLineAndKey) {
       {"[system]\nn = 64\n[shear]\nrate = \"fast\"\n", 4, "shear.rate", "finite"},
       {"[system]\nn = 64\n[neighbour]\nskin = 0\n", 4, "neighbour.skin", "> 0"},
       {"[system]\nn = 64\n[neighbour]\nsort_every = -1\n", 4, "neighbour.sort_every", ">= 0"},
+      {"[system]\nn = 64\n[neighbour]\nnear_skin = -0.01\n", 4, "neighbour.near_skin",
+       ">= 0"},
+      {"[system]\nn = 64\n[neighbour]\nnear_skin = 0.2\n", 4, "neighbour.near_skin",
+       "below neighbour.skin"},
+      {"[system]\nn = 64\n[neighbour]\nskin = 0.04\n", 4, "neighbour.skin",
+       "below neighbour.skin"},
       {"[system]\nn = 64\n[run]\nsteps = -100\n", 4, "run.steps", ">= 0"},
       {"[system]\nn = 64\n[run]\nsteps = 1.5\n", 4, "run.steps", "integer"},
       {"[system]\nn = 64\n[run]\nsteps = \"10\"\n", 4, "run.steps", "string"},
