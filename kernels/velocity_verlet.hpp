@@ -55,11 +55,14 @@ struct DisplacementMaxima {
 };
 
 /// The affine reference of a skin measurement: positions at a list build (after its wrap)
-/// and the strain accumulated since. Without positions (x0 null) nothing is measured.
+/// and the strain accumulated since. Without positions (x0 null) nothing is measured. With
+/// `weight` (0 or 1 per particle; the near list's), a particle of weight 0 counts for
+/// nothing unless its displacement is not finite (0 x NaN is NaN).
 struct DisplacementReference {
   const double* x0 = nullptr;
   const double* y0 = nullptr;
   double gamma = 0.0;
+  const double* weight = nullptr;
 };
 
 /// One pass's measurements for the two lists the skin checks watch: the Verlet list and
@@ -103,7 +106,7 @@ inline double non_affine_displacement_sq(double x, double y, const DisplacementR
 }
 
 /// Drift x += dt v over [begin, end) with the displacement against `list` and, if
-/// `Near`, against `near` too.
+/// `Near`, against `near` too (which then has weights).
 template <bool Near>
 void drift_measured(std::size_t begin, std::size_t end, double dt, const double* vx,
                     const double* vy, double* x, double* y, const DisplacementReference& list,
@@ -118,14 +121,16 @@ void drift_measured(std::size_t begin, std::size_t end, double dt, const double*
       x[k] += dt * vx[k];
       y[k] += dt * vy[k];
       lanes_list.add(l, non_affine_displacement_sq(x[k], y[k], list, k));
-      if constexpr (Near) lanes_near.add(l, non_affine_displacement_sq(x[k], y[k], near, k));
+      if constexpr (Near)
+        lanes_near.add(l, near.weight[k] * non_affine_displacement_sq(x[k], y[k], near, k));
     }
   }
   for (; a < end; ++a) {
     x[a] += dt * vx[a];
     y[a] += dt * vy[a];
     maxima.list.add(non_affine_displacement_sq(x[a], y[a], list, a));
-    if constexpr (Near) maxima.near.add(non_affine_displacement_sq(x[a], y[a], near, a));
+    if constexpr (Near)
+      maxima.near.add(near.weight[a] * non_affine_displacement_sq(x[a], y[a], near, a));
   }
   lanes_list.merge_into(maxima.list);
   if constexpr (Near) lanes_near.merge_into(maxima.near);

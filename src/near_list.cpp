@@ -27,8 +27,9 @@ void size_padded(V& v, std::size_t n, T pad) {
 }  // namespace
 
 void NearList::prune(VerletList& full, const Particles& p, const ShiftTable& shifts,
-                     double near_skin, double offset) {
+                     double near_skin, double offset, double ly, bool renew) {
   const std::size_t n = p.size();
+  mark_fast_particles(p, near_skin, offset, ly, renew && x0_.size() == p.x.size());
   const std::size_t npairs = full.size();
   const std::int64_t blocks = static_cast<std::int64_t>((n + kBlock - 1) / kBlock);
   near_index_.resize(npairs);
@@ -39,6 +40,7 @@ void NearList::prune(VerletList& full, const Particles& p, const ShiftTable& shi
   // the compiler would reload every data pointer after every store.
   const double* x = p.x.data();
   const double* y = p.y.data();
+  const double* weight = weight_.data();
   const std::int32_t* fi = full.i.data();
   const std::int32_t* fj = full.j.data();
   const std::uint8_t* fshift = full.shift.data();
@@ -71,8 +73,8 @@ void NearList::prune(VerletList& full, const Particles& p, const ShiftTable& shi
       const double delx = x[i] - (x[j] + shifts.x[k]);
       const double dely = y[i] - (y[j] + shifts.y[k]);
       const double cut = fri[c] + frj[c] + near_skin;
-      const bool keep =
-          (delx * delx + dely * dely < cut * cut) | (fhx[c] != 0.0) | (fhy[c] != 0.0);
+      const bool keep = (delx * delx + dely * dely < cut * cut) | (fhx[c] != 0.0) |
+                        (fhy[c] != 0.0) | (weight[i] == 0.0) | (weight[j] == 0.0);
       near_of[c] = keep ? 1u : kNone;
       kept += keep;
     }
@@ -181,7 +183,33 @@ void NearList::prune(VerletList& full, const Particles& p, const ShiftTable& shi
   y0_.assign(p.y.begin(), p.y.end());
   offset_ = offset;
   active_ = true;
+  has_reference_ = true;
   ++prunes_;
+}
+
+void NearList::mark_fast_particles(const Particles& p, double near_skin, double offset, double ly,
+                                   bool renew) {
+  // A particle is fast if it moved more than kFastFraction near_skin (relative to the
+  // shear flow) since the last prune; with no last prune for these particles, none is.
+  const std::size_t n = p.size();
+  weight_.assign(padded_size(n), 1.0);
+  exempt_ = 0;
+  if (!renew) return;
+  const double gamma = (offset - offset_) / ly;
+  const double threshold = kFastFraction * near_skin;
+  const DisplacementReference old = reference(gamma);
+  const std::int64_t ni = static_cast<std::int64_t>(n);
+  double* weight = weight_.data();
+  std::int64_t fast = 0;
+#pragma omp parallel for schedule(static) reduction(+ : fast)
+  for (std::int64_t a = 0; a < ni; ++a) {
+    const double u2 = detail::non_affine_displacement_sq(p.x[a], p.y[a], old,
+                                                         static_cast<std::size_t>(a));
+    const bool is_fast = !(u2 < threshold * threshold);  // a NaN is fast too
+    weight[a] = is_fast ? 0.0 : 1.0;
+    fast += is_fast;
+  }
+  exempt_ = fast;
 }
 
 bool NearList::expired(const DisplacementMaxima& m, double gamma, double max_radius,

@@ -10,10 +10,17 @@
 //
 //   |u_1| + |u_2| + |gamma_since_prune| (2 R_max + near_skin) >= near_skin  ->  prune again
 //
-// A pair left out is farther apart than R_i + R_j + near_skin and has no tangential
-// history (a pair with history is always kept), so until the check fires it cannot touch,
-// its force records are zero and its history stays zero: exactly what the kernel would have
-// computed for it. The trajectory is therefore bitwise the same with and without the near
+// with u_1, u_2 the two largest displacements since the prune among the particles whose
+// pairs may have been left out. One fast particle (a rattler) would otherwise set the pace
+// for all: in the fresh N = 16384 packing the fastest particle moves five times as far as
+// the 99th percentile. So a prune keeps every pair of a particle that moved more than
+// near_skin / 4 since the previous prune (about 1 % of them: bench/RESULTS.md section 11),
+// and the check leaves those particles out (weight 0 in the displacement measurement).
+//
+// A pair left out is farther apart than R_i + R_j + near_skin, has no tangential history
+// (a pair with history is always kept) and joins two particles the check watches, so until
+// it fires the pair cannot touch, its force records are zero and its history stays zero:
+// exactly what the kernel would have computed for it. The trajectory is therefore bitwise the same with and without the near
 // list (adding a zero record changes no sum), which tests/test_near_list.cpp checks.
 #pragma once
 
@@ -43,16 +50,23 @@ class NearList {
   /// closer than R_i + R_j + near_skin at the current positions, or with a non-zero history;
   /// the pairs left out get zero force records in `full`. `shifts` is the image-shift table
   /// of the geometry the next force evaluation uses and `offset` its (continuous) offset.
-  /// The current positions become the displacement reference.
+  /// The current positions become the displacement reference. With `renew` (the last
+  /// prune was for these particles, in this order, with no list build since), every pair
+  /// of a particle that moved more than kFastFraction near_skin since then is kept, and
+  /// the particle is left out of the check; `ly` converts offsets to strain.
   void prune(VerletList& full, const Particles& p, const ShiftTable& shifts, double near_skin,
-             double offset);
+             double offset, double ly, bool renew);
+  /// Share of near_skin beyond which a particle counts as fast at a prune.
+  static constexpr double kFastFraction = 0.25;
+  /// Particles left out of the check since the last prune.
+  std::int64_t exempt_particles() const { return exempt_; }
   /// True if a pair left out may have come into contact: the check above, for the two
   /// largest squared displacements against reference() and the strain since the prune.
   bool expired(const DisplacementMaxima& m, double gamma, double max_radius,
                double near_skin) const;
   /// The displacement reference (positions at the prune) with the strain `gamma` since.
   DisplacementReference reference(double gamma) const {
-    return DisplacementReference{x0_.data(), y0_.data(), gamma};
+    return DisplacementReference{x0_.data(), y0_.data(), gamma, weight_.data()};
   }
   /// Offset of the geometry at the prune.
   double offset() const { return offset_; }
@@ -60,6 +74,11 @@ class NearList {
   /// `full` is then what running the kernels on it would have made.
   void write_back(VerletList& full) const;
   void deactivate() { active_ = false; }
+  /// True if the reference positions of the last prune are still those of the particles'
+  /// storage order and frame (no list build, restore or caller's access since).
+  bool has_reference() const { return has_reference_; }
+  /// After the particles were wrapped, re-sorted or replaced.
+  void forget_reference() { has_reference_ = false; }
 
  private:
   VerletList list_;
@@ -67,7 +86,12 @@ class NearList {
   std::vector<std::uint32_t> near_index_;  ///< scratch: near index of each full pair (+ a mark)
   std::vector<std::uint32_t> entry_next_;  ///< scratch: output slot of each incident entry
   std::vector<std::uint32_t> block_pairs_, block_entries_;  ///< scratch: per-block counts
-  aligned_vector<double> x0_, y0_;
+  /// weight_ 0 for the fast particles of the last prune (whose pairs are all kept), else 1.
+  void mark_fast_particles(const Particles& p, double near_skin, double offset, double ly,
+                           bool renew);
+  aligned_vector<double> x0_, y0_, weight_;
+  std::int64_t exempt_ = 0;
+  bool has_reference_ = false;
   double offset_ = 0.0;
   bool active_ = false;
   std::int64_t prunes_ = 0;

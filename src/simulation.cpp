@@ -42,6 +42,7 @@ void Simulation::maybe_rebuild(std::int64_t geometry_step, std::int64_t state_st
     displacement_valid_ = false;
     if (!rebuild) return;
     retire_near_list();  // the rebuild carries the histories over from list_
+    near_.forget_reference();  // the rebuild wraps and may re-sort the particles
     const NeighbourSearch::WrapResult w = search_.rebuild(particles_, box_, geometry_step, list_);
     crossings_ += w.crossings;
     list_grouped_ = true;  // rebuild() groups by owner
@@ -75,9 +76,13 @@ void Simulation::maybe_prune(const ShiftTable& shifts) {
                                     search_.build_state().max_radius, near_skin);
   near_displacement_valid_ = false;
   if (valid) return;
+  // Unless a build, a restore or a caller's access came between, the last prune's reference
+  // positions are of these particles and show which of them moved fast.
+  const bool renew = near_.has_reference();
   retire_near_list();  // list_ must hold the current histories
   ensure_owner_groups();
-  near_.prune(list_, particles_, shifts, near_skin, search_.list_offset(box_, step_));
+  near_.prune(list_, particles_, shifts, near_skin, search_.list_offset(box_, step_), box_.ly(),
+              renew);
   near_schedule_stale_ = true;
 }
 
@@ -386,6 +391,7 @@ void Simulation::restore(Snapshot s) {
   particles_ = std::move(s.particles);
   particles_.update_integration_factors(settings_.dt, settings_.inertia);
   near_.deactivate();  // pruned from the list being replaced
+  near_.forget_reference();
   list_behind_ = false;
   near_displacement_valid_ = false;
   list_ = std::move(s.list);

@@ -193,6 +193,7 @@ class Simulation {
   Particles& mutable_particles() {
     forces_valid_ = false;
     retire_near_list();
+    near_.forget_reference();
     search_.keep_histories_by_id(particles_, list_);
     return particles_;
   }

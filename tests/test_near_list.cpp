@@ -152,12 +152,60 @@ TEST(NearList, DisksApproachingFromBeyondTheInnerSkinStillCollide) {
     Simulation sim(p, LeesEdwardsBox(20.0, 20.0, 0.0, 0.05), s);
     sim.run(1);
     if (near_skin > 0.0) EXPECT_EQ(sim.near_list().list().size(), 0u);  // pruned
-    sim.run(599);
+    sim.run(99);
+    if (near_skin > 0.0) {
+      // The check fired when they had closed 0.05 (step 50), and both had moved more than
+      // a quarter of the inner skin since the first prune: fast, so their pair is kept.
+      EXPECT_EQ(sim.near_list().prunes(), 2);
+      EXPECT_EQ(sim.near_list().exempt_particles(), 2);
+      EXPECT_EQ(sim.near_list().list().size(), 1u);
+    }
+    sim.run(500);
     return sim;
   };
   const Simulation whole = collide(0.0), pruned = collide(0.05);
   // They met (gap closes in 150 steps, contact lasts ~ pi / sqrt(2 kn / m_eff)) and bounced.
   EXPECT_LT(pruned.particles().vx[0], 0.0);
+  EXPECT_GT(pruned.particles().vx[1], 0.0);
+  expect_bitwise_equal(whole, pruned);
+}
+
+/// Two other disks race through empty space and fire the check first, while the pair
+/// closes slowly: the renewed prune exempts the racers and drops the pair again, whose own
+/// motion must then fire the check before it touches.
+TEST(NearList, APairDroppedAgainIsCaughtByTheNextCheck) {
+  auto collide = [](double near_skin) {
+    Particles p = test::make_particles(4, 0.5);
+    p.x[0] = 5.0;
+    p.x[1] = 6.15;
+    p.y[0] = p.y[1] = 5.0;
+    p.vx[0] = 0.002;
+    p.vx[1] = -0.002;
+    p.x[2] = 30.0;
+    p.y[2] = 15.0;
+    p.vx[2] = 0.02;
+    p.x[3] = 10.0;
+    p.y[3] = 30.0;
+    p.vx[3] = -0.02;
+    EngineSettings s;
+    s.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 0.5, true, true};
+    s.neighbours.skin = 1.0;  // the racers rebuild the Verlet list every 500 steps only
+    s.neighbours.near_skin = near_skin;
+    Simulation sim(p, LeesEdwardsBox(40.0, 40.0, 0.0, 0.05), s);
+    sim.run(100);
+    if (near_skin > 0.0) {
+      EXPECT_EQ(sim.near_list().prunes(), 2);  // the racers fired the check at step 25
+      EXPECT_EQ(sim.near_list().exempt_particles(), 2);
+      EXPECT_EQ(sim.near_list().list().size(), 0u);  // the pair, at gap 0.145, dropped
+    }
+    sim.run(200);
+    // The pair's ends moved 0.025 each since step 25: their own check fired (step 275).
+    if (near_skin > 0.0) EXPECT_EQ(sim.near_list().prunes(), 3);
+    sim.run(900);
+    return sim;
+  };
+  const Simulation whole = collide(0.0), pruned = collide(0.05);
+  EXPECT_LT(pruned.particles().vx[0], 0.0);  // they met and bounced
   EXPECT_GT(pruned.particles().vx[1], 0.0);
   EXPECT_GE(pruned.near_list().prunes(), 3);
   expect_bitwise_equal(whole, pruned);
@@ -187,7 +235,7 @@ TEST(NearList, PruneKeepsWhatCanTouchInTheVerletListsOrder) {
   const VerletList before = full;
 
   NearList near;
-  near.prune(full, p, shifts, near_skin, offset);
+  near.prune(full, p, shifts, near_skin, offset, box.ly(), false);
   const VerletList& L = near.list();
   ASSERT_TRUE(near.active());
   EXPECT_TRUE(L.grouped_by_owner(p.size(), p.id.data()));

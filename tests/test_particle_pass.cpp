@@ -18,7 +18,7 @@ struct PassOutput {
   Particles particles;
   std::vector<double> rows;
   SkinMaxima maxima;
-  std::vector<double> x0, y0, xn, yn;  // the two references
+  std::vector<double> x0, y0, xn, yn, weight;  // the two references
 };
 
 /// One fused pass (reduce + closing kick + opening kick + drift + rows) over a sheared
@@ -37,11 +37,13 @@ PassOutput run_pass(ParticlePassFn pass) {
   y0.assign(p.y.begin(), p.y.end());
   xn = x0;
   yn = y0;
+  out.weight.assign(p.size(), 1.0);
   for (std::size_t a = 0; a < p.size(); ++a) {  // reference states slightly off
     x0[a] -= 1e-3 * static_cast<double>(a % 7);
     y0[a] += 1e-3 * static_cast<double>(a % 5);
     xn[a] += 1e-3 * static_cast<double>(a % 3);
     yn[a] -= 1e-3 * static_cast<double>(a % 11);
+    if (a % 5 == 2) out.weight[a] = 0.0;  // exempt from the near list's check
   }
   out.rows.assign(kKinematicRow * padded_size(p.size()), 0.0);
   ParticlePassArgs a = particle_pass_args(p, list, out.rows.data(), settings);
@@ -49,7 +51,7 @@ PassOutput run_pass(ParticlePassFn pass) {
   a.kick_after_reduce = true;
   a.open = true;
   a.list_reference = DisplacementReference{x0.data(), y0.data(), 3e-4};
-  a.near_reference = DisplacementReference{xn.data(), yn.data(), -1e-4};
+  a.near_reference = DisplacementReference{xn.data(), yn.data(), -1e-4, out.weight.data()};
   // Two uneven ranges: the remainder loops run too.
   const std::size_t cut = p.size() / 3 + 1;
   pass(a, 0, cut, out.maxima);
@@ -84,12 +86,13 @@ TEST(ParticlePass, EveryInstructionSetComputesTheBaselineBitwise) {
 
 /// The two largest squared displacements against a reference, the slow way.
 DisplacementMaxima top_two(const PassOutput& out, const std::vector<double>& x0,
-                           const std::vector<double>& y0, double gamma) {
+                           const std::vector<double>& y0, double gamma,
+                           const std::vector<double>* weight = nullptr) {
   std::vector<double> u2;
   const Particles& p = out.particles;
   for (std::size_t a = 0; a < p.size(); ++a) {
     const double ux = p.x[a] - x0[a] - gamma * y0[a], uy = p.y[a] - y0[a];
-    u2.push_back(ux * ux + uy * uy);
+    if (!weight || (*weight)[a] != 0.0) u2.push_back(ux * ux + uy * uy);
   }
   std::sort(u2.begin(), u2.end());
   DisplacementMaxima m;
@@ -101,12 +104,15 @@ DisplacementMaxima top_two(const PassOutput& out, const std::vector<double>& x0,
 TEST(ParticlePass, MeasuresTheDisplacementsAgainstBothReferences) {
   const PassOutput out = run_pass(particle_pass_baseline);
   const DisplacementMaxima list = top_two(out, out.x0, out.y0, 3e-4);
-  const DisplacementMaxima near = top_two(out, out.xn, out.yn, -1e-4);
+  const DisplacementMaxima near = top_two(out, out.xn, out.yn, -1e-4, &out.weight);
   EXPECT_EQ(out.maxima.list.first, list.first);
   EXPECT_EQ(out.maxima.list.second, list.second);
   EXPECT_EQ(out.maxima.near.first, near.first);
   EXPECT_EQ(out.maxima.near.second, near.second);
   EXPECT_NE(list.first, near.first);  // the references really differ
+  // The weights matter: without them the near maxima would be others.
+  const DisplacementMaxima unweighted = top_two(out, out.xn, out.yn, -1e-4);
+  EXPECT_TRUE(unweighted.first != near.first || unweighted.second != near.second);
 }
 
 TEST(ParticlePass, ReferenceAndSse2UseTheBaseline) {
