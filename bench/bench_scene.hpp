@@ -52,8 +52,10 @@ inline const Packing& packing(std::size_t n) {
   return cache.emplace(n, tile(packing(16384), copies, copies)).first->second;
 }
 
-/// A sheared simulation of the packing, velocities set to the affine profile.
-inline Simulation sheared(std::size_t n, double rate) {
+/// A sheared simulation of the packing, velocities set to the affine profile, with the
+/// engine's default inner skin (near_list.hpp) unless given.
+inline Simulation sheared(std::size_t n, double rate,
+                          double near_skin = NeighbourSettings{}.near_skin) {
   Packing p = packing(n);
   for (std::size_t a = 0; a < p.particles.size(); ++a) p.particles.vx[a] = rate * p.particles.y[a];
   EngineSettings s;
@@ -61,6 +63,7 @@ inline Simulation sheared(std::size_t n, double rate) {
   s.dt = 0.05;
   s.neighbours.skin = 0.2;
   s.neighbours.sort_every = 20;
+  s.neighbours.near_skin = near_skin;
   return Simulation(p.particles, LeesEdwardsBox(p.lx, p.ly, rate, 0.05), s);
 }
 

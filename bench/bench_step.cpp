@@ -4,7 +4,8 @@
 // kernel, reduction and kicks streamed in one pass); BM_SingleStep times step() alone.
 // BM_SampledRun is the driver's sampling: run(every, hook) with the global observables
 // hook on the last step, then finish() (the CSV write excluded); its cost over BM_Step is
-// the analysis hooks' overhead at that sampling interval.
+// the analysis hooks' overhead at that sampling interval. BM_StepWholeList is BM_Step with
+// the kernels on the whole Verlet list (neighbour.near_skin = 0), for the near list's gain.
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
@@ -16,13 +17,15 @@ namespace {
 constexpr std::int64_t kStepsPerIteration = 10;
 
 template <bool Fused>
-void step_benchmark(benchmark::State& state) {
+void step_benchmark(benchmark::State& state,
+                    double near_skin = dstmd::NeighbourSettings{}.near_skin) {
   const auto n = static_cast<std::size_t>(state.range(0));
   const int threads = static_cast<int>(state.range(1));
   omp_set_num_threads(threads);
-  dstmd::Simulation sim = dstmd::bench::sheared(n, 1e-5);
+  dstmd::Simulation sim = dstmd::bench::sheared(n, 1e-5, near_skin);
   sim.run(100);  // warm up: setup, first rebuild, caches
   const std::int64_t builds0 = sim.neighbour_search().builds();
+  const std::int64_t prunes0 = sim.near_list().prunes();
   for (auto _ : state) {
     if constexpr (Fused) {
       sim.run(kStepsPerIteration);
@@ -41,9 +44,13 @@ void step_benchmark(benchmark::State& state) {
       steps / std::max<double>(1.0, static_cast<double>(sim.neighbour_search().builds() - builds0));
   state.counters["pairs_per_particle"] =
       static_cast<double>(sim.verlet_list().size()) / static_cast<double>(n);
+  if (near_skin > 0.0)
+    state.counters["steps_per_prune"] =
+        steps / std::max<double>(1.0, static_cast<double>(sim.near_list().prunes() - prunes0));
 }
 
 void BM_Step(benchmark::State& state) { step_benchmark<true>(state); }
+void BM_StepWholeList(benchmark::State& state) { step_benchmark<true>(state, 0.0); }
 
 void BM_SampledRun(benchmark::State& state) {
   const std::size_t n = 16384;
@@ -78,6 +85,13 @@ BENCHMARK(BM_Step)
     ->Args({1048576, 2})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0);
+BENCHMARK(BM_StepWholeList)
+    ->ArgNames({"N", "threads"})
+    ->Args({16384, 2})
+    ->Args({1048576, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
+
 BENCHMARK(BM_SampledRun)
     ->ArgNames({"every", "threads"})
     ->Args({1, 2})

@@ -15,6 +15,12 @@ constexpr std::uint32_t kDropped = 0x80000000u;
 // (and so of owner groups and incident lists); any partition gives the same list.
 constexpr std::size_t kBlock = 4096;
 
+template <class V>
+void grow(V& v, std::size_t n) {
+  reserve_with_headroom(v, n);
+  v.resize(n);
+}
+
 /// Size a per-pair array for n pairs (padded) without clearing what will be overwritten;
 /// the padding gets `pad` (the kernels read whole vectors).
 template <class V, class T>
@@ -32,7 +38,9 @@ void NearList::prune(VerletList& full, const Particles& p, const ShiftTable& shi
   mark_fast_particles(p, near_skin, offset, ly, renew && x0_.size() == p.x.size());
   const std::size_t npairs = full.size();
   const std::int64_t blocks = static_cast<std::int64_t>((n + kBlock - 1) / kBlock);
-  near_index_.resize(npairs);
+  // Every array keeps its storage and grows with headroom: the pair counts fluctuate, and
+  // fresh pages at each new maximum cost more than the prune at N = 1M.
+  grow(near_index_, npairs);
   block_pairs_.assign(static_cast<std::size_t>(blocks) + 1, 0);
   block_entries_.assign(static_cast<std::size_t>(blocks) + 1, 0);
 
@@ -49,9 +57,6 @@ void NearList::prune(VerletList& full, const Particles& p, const ShiftTable& shi
   const double* fmeff = full.effective_mass.data();
   const double* fri = full.radius_i.data();
   const double* frj = full.radius_j.data();
-  double* ffx = full.force_x.data();
-  double* ffy = full.force_y.data();
-  double* ftu = full.torque_unit.data();
   const std::uint32_t* fowner = full.owner_start.data();
   const std::uint32_t* fstart = full.incident_start.data();
   const std::uint32_t* fincident = full.incident.data();
@@ -92,10 +97,10 @@ void NearList::prune(VerletList& full, const Particles& p, const ShiftTable& shi
   for (aligned_vector<double>* a : {&L.history_x, &L.history_y, &L.force_x, &L.force_y,
                                     &L.torque_unit, &L.radius_i, &L.radius_j})
     size_padded(*a, nnear, 0.0);
-  full_index_.resize(nnear);
+  grow(full_index_, nnear);
   L.owner_start.resize(n + 1);
   L.incident_start.resize(n + 1);
-  L.incident.resize(2 * nnear);
+  grow(L.incident, 2 * nnear);
   std::int32_t* ni = L.i.data();
   std::int32_t* nj = L.j.data();
   std::uint8_t* nshift = L.shift.data();
@@ -109,7 +114,7 @@ void NearList::prune(VerletList& full, const Particles& p, const ShiftTable& shi
   std::uint32_t* nincident = L.incident.data();
   std::uint32_t* to_full = full_index_.data();
 
-  // 2. Near indices in pair order; copy the kept pairs; zero the records of the others.
+  // 2. Near indices in pair order; copy the kept pairs.
   // Flat loops over a block's pairs and entries (a loop per particle would mispredict its
   // exit once per particle: most particles have 2-6 pairs), and branch-free: every pair is
   // written at `next`, which advances only for a kept one, so a dropped pair's copy is
@@ -135,10 +140,6 @@ void NearList::prune(VerletList& full, const Particles& p, const ShiftTable& shi
         nrj[next] = frj[c];
       }
       near_of[c] = keep ? next : (next | kDropped);
-      const double zero_unless_kept = keep ? 1.0 : 0.0;
-      ffx[c] *= zero_unless_kept;  // records are finite: x * 0 = 0
-      ffy[c] *= zero_unless_kept;
-      ftu[c] *= zero_unless_kept;
       next += keep;
     }
     // A particle's group starts where its first pair is or would be.
@@ -150,7 +151,7 @@ void NearList::prune(VerletList& full, const Particles& p, const ShiftTable& shi
   // 3. Kept incident entries per block, then 4. the entries, renumbered, in the same
   // (partner-id) order, flat and branch-free as in 2.; entry_next_ holds the output slot of
   // each entry, from which the particles' starts follow.
-  entry_next_.resize(2 * npairs);
+  grow(entry_next_, 2 * npairs);
   std::uint32_t* entry_next = entry_next_.data();
 #pragma omp parallel for schedule(static)
   for (std::int64_t b = 0; b < blocks; ++b) {
@@ -220,23 +221,34 @@ bool NearList::expired(const DisplacementMaxima& m, double gamma, double max_rad
            near_skin);
 }
 
-void NearList::write_back(VerletList& full) const {
+void NearList::write_back_histories(VerletList& full) const {
   const std::int64_t nnear = static_cast<std::int64_t>(list_.size());
   const std::uint32_t* to_full = full_index_.data();
   const double *hx = list_.history_x.data(), *hy = list_.history_y.data();
+  double *full_hx = full.history_x.data(), *full_hy = full.history_y.data();
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < nnear; ++k) {
+    full_hx[to_full[k]] = hx[k];
+    full_hy[to_full[k]] = hy[k];
+  }
+}
+
+void NearList::write_back_records(VerletList& full) const {
+  // A pass over all of the Verlet list's pairs: the dropped ones get zero records (what the
+  // kernel writes for a pair that does not touch).
+  const std::int64_t npairs = static_cast<std::int64_t>(full.size());
+  const std::uint32_t* near_of = near_index_.data();
   const double *fx = list_.force_x.data(), *fy = list_.force_y.data();
   const double* tu = list_.torque_unit.data();
-  double *full_hx = full.history_x.data(), *full_hy = full.history_y.data();
   double *full_fx = full.force_x.data(), *full_fy = full.force_y.data();
   double* full_tu = full.torque_unit.data();
 #pragma omp parallel for schedule(static)
-  for (std::int64_t k = 0; k < nnear; ++k) {
-    const std::uint32_t c = to_full[k];
-    full_hx[c] = hx[k];
-    full_hy[c] = hy[k];
-    full_fx[c] = fx[k];
-    full_fy[c] = fy[k];
-    full_tu[c] = tu[k];
+  for (std::int64_t c = 0; c < npairs; ++c) {
+    const std::uint32_t k = near_of[c];
+    const bool kept = (k & kDropped) == 0;
+    full_fx[c] = kept ? fx[k] : 0.0;
+    full_fy[c] = kept ? fy[k] : 0.0;
+    full_tu[c] = kept ? tu[k] : 0.0;
   }
 }
 

@@ -47,8 +47,8 @@ class NearList {
   std::int64_t prunes() const { return prunes_; }
 
   /// Keep the pairs of `full` (grouped by owner, incident lists built, histories current)
-  /// closer than R_i + R_j + near_skin at the current positions, or with a non-zero history;
-  /// the pairs left out get zero force records in `full`. `shifts` is the image-shift table
+  /// closer than R_i + R_j + near_skin at the current positions, or with a non-zero history.
+  /// `shifts` is the image-shift table
   /// of the geometry the next force evaluation uses and `offset` its (continuous) offset.
   /// The current positions become the displacement reference. With `renew` (the last
   /// prune was for these particles, in this order, with no list build since), every pair
@@ -70,15 +70,51 @@ class NearList {
   }
   /// Offset of the geometry at the prune.
   double offset() const { return offset_; }
-  /// Copy the kept pairs' histories and force records into `full` (the list pruned from):
-  /// `full` is then what running the kernels on it would have made.
-  void write_back(VerletList& full) const;
+  /// Copy the kept pairs' histories into `full` (the list pruned from, unchanged since).
+  void write_back_histories(VerletList& full) const;
+  /// Copy the kept pairs' force records into `full` and zero the others': with the
+  /// histories, `full` is then what running the kernels on it would have made.
+  void write_back_records(VerletList& full) const;
   void deactivate() { active_ = false; }
   /// True if the reference positions of the last prune are still those of the particles'
   /// storage order and frame (no list build, restore or caller's access since).
   bool has_reference() const { return has_reference_; }
   /// After the particles were wrapped, re-sorted or replaced.
   void forget_reference() { has_reference_ = false; }
+
+  /// Whether to prune at all. A near list pays for its prune only if it lives long enough:
+  /// in the fresh tiled packing of N = 1M the check fired every ~17 steps and the run was
+  /// 10-30 % slower than without (bench/RESULTS.md section 11). So pruning waits while
+  ///  - the Verlet list's last build interval times near_skin / skin (the near list's
+  ///    lifetime if the particles move steadily) is below `min_lifetime` steps
+  ///    (NeighbourSettings::near_min_lifetime; 0 prunes always), or
+  ///  - a near list lived fewer than `min_lifetime` steps: then for the next 1, 2, 4, ...
+  ///    (at most kMaxPause) list builds; a list that lived long enough resets the pause.
+  /// Which list the kernels run on changes no result.
+  static constexpr int kMaxPause = 64;
+  bool worth_pruning(double near_skin, double skin, std::int64_t min_lifetime) const {
+    if (min_lifetime == 0) return true;
+    if (paused()) return false;
+    return build_interval_ == 0 ||
+           static_cast<double>(build_interval_) * near_skin / skin >=
+               static_cast<double>(min_lifetime);
+  }
+  bool paused() const { return pause_builds_ > 0; }
+  /// The check fired `lifetime` steps after the prune.
+  void note_expiry(std::int64_t lifetime, std::int64_t min_lifetime) {
+    if (lifetime >= min_lifetime) {
+      next_pause_ = 1;
+      return;
+    }
+    pause_builds_ = next_pause_;
+    next_pause_ = next_pause_ < kMaxPause ? 2 * next_pause_ : kMaxPause;
+  }
+  /// A Verlet-list build at `step`.
+  void note_build(std::int64_t step) {
+    if (pause_builds_ > 0) --pause_builds_;
+    build_interval_ = last_build_ >= 0 && step > last_build_ ? step - last_build_ : 0;
+    last_build_ = step;
+  }
 
  private:
   VerletList list_;
@@ -92,6 +128,8 @@ class NearList {
   aligned_vector<double> x0_, y0_, weight_;
   std::int64_t exempt_ = 0;
   bool has_reference_ = false;
+  int pause_builds_ = 0, next_pause_ = 1;
+  std::int64_t last_build_ = -1, build_interval_ = 0;  ///< 0: not known
   double offset_ = 0.0;
   bool active_ = false;
   std::int64_t prunes_ = 0;

@@ -22,6 +22,9 @@ struct NeighbourSettings {
   /// Inner skin of the near list the kernels run on between builds (near_list.hpp); 0: the
   /// kernels run on the whole list. Must be below `skin` to prune anything.
   double near_skin = 0.05;
+  /// A near list that lives fewer steps pauses pruning for a while (NearList::paused); 0:
+  /// never pause.
+  std::int64_t near_min_lifetime = 24;
 };
 
 class NeighbourSearch {

@@ -43,6 +43,7 @@ void Simulation::maybe_rebuild(std::int64_t geometry_step, std::int64_t state_st
     if (!rebuild) return;
     retire_near_list();  // the rebuild carries the histories over from list_
     near_.forget_reference();  // the rebuild wraps and may re-sort the particles
+    near_.note_build(geometry_step);
     const NeighbourSearch::WrapResult w = search_.rebuild(particles_, box_, geometry_step, list_);
     crossings_ += w.crossings;
     list_grouped_ = true;  // rebuild() groups by owner
@@ -70,12 +71,19 @@ ShiftTable Simulation::prepare_force_evaluation(std::int64_t state_step, bool pr
 
 void Simulation::maybe_prune(const ShiftTable& shifts) {
   const double near_skin = settings_.neighbours.near_skin;
-  const bool valid = near_.active() && near_displacement_valid_ &&
-                     !near_.expired(near_displacement_,
-                                    (search_.list_offset(box_, step_) - near_.offset()) / box_.ly(),
-                                    search_.build_state().max_radius, near_skin);
+  const bool measured = near_.active() && near_displacement_valid_;
+  const bool expired =
+      measured && near_.expired(near_displacement_,
+                                (search_.list_offset(box_, step_) - near_.offset()) / box_.ly(),
+                                search_.build_state().max_radius, near_skin);
   near_displacement_valid_ = false;
-  if (valid) return;
+  if (measured && !expired) return;
+  const NeighbourSettings& nb = settings_.neighbours;
+  if (expired) near_.note_expiry(step_ - near_pruned_at_, nb.near_min_lifetime);
+  if (!near_.worth_pruning(near_skin, nb.skin, nb.near_min_lifetime)) {
+    retire_near_list();
+    return;
+  }
   // Unless a build, a restore or a caller's access came between, the last prune's reference
   // positions are of these particles and show which of them moved fast.
   const bool renew = near_.has_reference();
@@ -83,17 +91,27 @@ void Simulation::maybe_prune(const ShiftTable& shifts) {
   ensure_owner_groups();
   near_.prune(list_, particles_, shifts, near_skin, search_.list_offset(box_, step_), box_.ly(),
               renew);
+  near_pruned_at_ = step_;
   near_schedule_stale_ = true;
 }
 
 void Simulation::sync_verlet_list() const {
-  if (!list_behind_) return;
-  near_.write_back(list_);
-  list_behind_ = false;
+  sync_histories();
+  if (!records_behind_) return;
+  near_.write_back_records(list_);
+  records_behind_ = false;
+}
+
+void Simulation::sync_histories() const {
+  if (!histories_behind_) return;
+  near_.write_back_histories(list_);
+  histories_behind_ = false;
 }
 
 void Simulation::retire_near_list() {
-  sync_verlet_list();
+  // The records are brought over only when asked for (verlet_list()): at N = 1M zeroing the
+  // dropped pairs' records at every prune moved ~100 MB.
+  sync_histories();
   near_.deactivate();
   near_displacement_valid_ = false;
 }
@@ -223,6 +241,7 @@ void Simulation::compute_pair_records(BlockRecorder* recorder) {
   if (recorder) recorder->begin(blocks, omp_get_max_threads());
   const KernelCalls calls{kernel, recorder, particle_view(), list_.view(), &shifts, &settings_};
   const std::int64_t nblocks = static_cast<std::int64_t>(blocks);
+records_behind_ = false;  // the setup kernel writes every record of list_
 #pragma omp parallel for schedule(static)
   for (std::int64_t b = 0; b < nblocks; ++b) {
     const std::size_t begin = static_cast<std::size_t>(b) * kRecordingBlock;
@@ -298,7 +317,10 @@ void Simulation::streamed_step(bool open_next, BlockRecorder* recorder) {
   if (recorder) recorder->begin(recording_blocks(list.size()), threads);
   // The schedule's pair ranges start at block boundaries (made with kRecordingBlock).
   const KernelCalls calls{kernel, recorder, particle_view(), list.view(), &shifts, &settings_};
-  list_behind_ = near;
+  if (near)
+    histories_behind_ = records_behind_ = true;
+  else
+    records_behind_ = false;  // the kernel writes every record of list_
   auto own_chunks = [&](int t) {
     for (std::size_t k = s.chunk_begin[t]; k < s.chunk_begin[t + 1]; ++k) {
       calls(t, s.pair_begin[k], s.pair_begin[k + 1]);
@@ -392,7 +414,7 @@ void Simulation::restore(Snapshot s) {
   particles_.update_integration_factors(settings_.dt, settings_.inertia);
   near_.deactivate();  // pruned from the list being replaced
   near_.forget_reference();
-  list_behind_ = false;
+  histories_behind_ = records_behind_ = false;
   near_displacement_valid_ = false;
   list_ = std::move(s.list);
   list_.update_pair_constants(particles_.mass.data(), particles_.radius.data());

@@ -208,6 +208,7 @@ class Simulation {
   }
   /// Mutable access: the next run() checks the owner grouping of the pairs (and regroups).
   VerletList& mutable_verlet_list() {
+    sync_verlet_list();
     retire_near_list();
     list_grouped_ = false;
     return list_;
@@ -294,6 +295,7 @@ class Simulation {
   VerletList& active_list() { return near_.active() ? near_.list() : list_; }
   /// Copy the near list's histories and records into the Verlet list if it is behind.
   void sync_verlet_list() const;
+  void sync_histories() const;
   /// Sync, then run the kernels on the Verlet list until the next prune.
   void retire_near_list();
 
@@ -305,9 +307,11 @@ class Simulation {
   // records up to date from the near list (sync_verlet_list).
   mutable VerletList list_;
   NearList near_;              ///< pruned from list_ between builds (near_list.hpp)
-  mutable bool list_behind_ = false;  ///< the kernels ran on near_ since its last write-back
+  // The kernels ran on near_ since its histories / records were last copied into list_.
+  mutable bool histories_behind_ = false, records_behind_ = false;
   DisplacementMaxima near_displacement_;  ///< against the near list's reference
   bool near_displacement_valid_ = false;
+  std::int64_t near_pruned_at_ = 0;  ///< step of the last prune (for its lifetime)
   ContactKernelFn update_kernel_ = nullptr, setup_kernel_ = nullptr;
   ParticlePassFn particle_pass_ = nullptr;  ///< per-particle passes for the kernel's ISA
   DisplacementMaxima displacement_;         ///< measured by kick_drift() for the rebuild decision

@@ -21,7 +21,9 @@ const test::Scene& dense_scene() {
   return scene;
 }
 
-Simulation sheared(double near_skin, double rate = 2e-3, double v = 2e-3) {
+/// min_lifetime 0: prune however short the near lists live (NearList::paused).
+Simulation sheared(double near_skin, std::int64_t min_lifetime = 0, double rate = 2e-3,
+                   double v = 2e-3) {
   test::Scene scene = dense_scene();
   for (std::size_t a = 0; a < scene.particles.size(); ++a) {
     scene.particles.vx[a] = v * std::sin(1.3 * a) + rate * scene.particles.y[a];
@@ -32,6 +34,7 @@ Simulation sheared(double near_skin, double rate = 2e-3, double v = 2e-3) {
   s.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 0.5, true, true};
   s.neighbours.skin = 0.2;
   s.neighbours.near_skin = near_skin;
+  s.neighbours.near_min_lifetime = min_lifetime;
   s.neighbours.sort_every = 3;
   return Simulation(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, rate, 0.05), s);
 }
@@ -77,6 +80,55 @@ TEST(NearList, PrunedRunsAreBitwiseTheUnprunedRun) {
     EXPECT_LT(pruned.near_list().list().size(), pruned.verlet_list().size());
     expect_bitwise_equal(whole, pruned);
   }
+}
+
+TEST(NearList, ShortLivedListsPausePruningForGrowingNumbersOfBuilds) {
+  NearList near;
+  EXPECT_FALSE(near.paused());
+  near.note_expiry(30, 24);  // long enough: no pause
+  EXPECT_FALSE(near.paused());
+  near.note_expiry(10, 24);  // short: the next build runs on the whole list
+  EXPECT_TRUE(near.paused());
+  near.note_build(0);
+  EXPECT_FALSE(near.paused());
+  near.note_expiry(10, 24);  // short again: two builds
+  near.note_build(0);
+  EXPECT_TRUE(near.paused());
+  near.note_build(0);
+  EXPECT_FALSE(near.paused());
+  near.note_expiry(24, 24);  // long enough: back to one build
+  near.note_expiry(10, 24);
+  near.note_build(0);
+  EXPECT_FALSE(near.paused());
+  for (int k = 0; k < 12; ++k) near.note_expiry(1, 24);  // doubles up to the cap
+  int builds = 0;
+  while (near.paused()) {
+    near.note_build(0);
+    ++builds;
+  }
+  EXPECT_EQ(builds, NearList::kMaxPause);
+}
+
+TEST(NearList, PrunesOnlyIfTheVerletListsBuildIntervalPredictsALongEnoughLife) {
+  NearList near;
+  EXPECT_TRUE(near.worth_pruning(0.05, 0.2, 24));  // no interval known yet: try
+  near.note_build(1000);
+  near.note_build(1080);  // 80 steps x 0.05 / 0.2 = 20 < 24
+  EXPECT_FALSE(near.worth_pruning(0.05, 0.2, 24));
+  EXPECT_TRUE(near.worth_pruning(0.05, 0.2, 0));  // 0: always
+  near.note_build(1180);  // 100 steps: 25
+  EXPECT_TRUE(near.worth_pruning(0.05, 0.2, 24));
+  EXPECT_FALSE(near.worth_pruning(0.04, 0.2, 24));
+}
+
+TEST(NearList, APausedRunIsBitwiseTheUnprunedRun) {
+  Simulation whole = sheared(0.0);
+  whole.run(400);
+  Simulation paused = sheared(0.05, 1000);  // every near list is short-lived
+  paused.run(400);
+  EXPECT_GE(paused.near_list().prunes(), 1);  // the first, before any interval was known
+  EXPECT_LT(paused.near_list().prunes(), paused.neighbour_search().builds());
+  expect_bitwise_equal(whole, paused);
 }
 
 TEST(NearList, StepByStepAndInPiecesAsInOneRun) {
@@ -240,16 +292,11 @@ TEST(NearList, PruneKeepsWhatCanTouchInTheVerletListsOrder) {
   ASSERT_TRUE(near.active());
   EXPECT_TRUE(L.grouped_by_owner(p.size(), p.id.data()));
 
-  // The kept pairs, in the Verlet list's order, and the records of the others zeroed.
-  std::vector<std::size_t> kept;
+  // The kept pairs, in the Verlet list's order.
+  std::vector<std::size_t> kept, dropped;
   for (std::size_t c = 0; c < full.size(); ++c) {
     const bool keep = gap(c) < near_skin || full.history_x[c] != 0.0 || full.history_y[c] != 0.0;
-    if (keep) {
-      kept.push_back(c);
-    } else {
-      EXPECT_EQ(full.force_x[c], 0.0);
-      EXPECT_EQ(full.torque_unit[c], 0.0);
-    }
+    (keep ? kept : dropped).push_back(c);
   }
   EXPECT_GT(kept.size(), full.size() / 2);
   EXPECT_LT(kept.size(), full.size());
@@ -279,14 +326,24 @@ TEST(NearList, PruneKeepsWhatCanTouchInTheVerletListsOrder) {
     ASSERT_EQ(want, got) << "particle " << a;
   }
 
-  // write_back: the near list's values land on their pairs, the others stay.
+  // write_back_histories: the near list's histories land on their pairs, the others stay.
   near.list().history_y[0] = 0.125;
   near.list().force_x[0] = 0.5;
-  near.write_back(full);
+  near.write_back_histories(full);
   EXPECT_EQ(full.history_y[kept[0]], 0.125);
-  EXPECT_EQ(full.force_x[kept[0]], 0.5);
   for (std::size_t c = 0; c < full.size(); ++c)
     if (c != kept[0]) ASSERT_EQ(full.history_y[c], before.history_y[c]);
+  EXPECT_EQ(full.force_x[kept[0]], before.force_x[kept[0]]);  // records untouched
+  // write_back_records: the kept pairs' records, zero for the dropped ones.
+  full.force_x[dropped[0]] = 7.0;
+  near.write_back_records(full);
+  EXPECT_EQ(full.force_x[kept[0]], 0.5);
+  for (std::size_t k = 1; k < kept.size(); ++k)
+    ASSERT_EQ(full.force_y[kept[k]], L.force_y[k]);
+  for (std::size_t c : dropped) {
+    ASSERT_EQ(full.force_x[c], 0.0);
+    ASSERT_EQ(full.torque_unit[c], 0.0);
+  }
 }
 
 TEST(NearList, ExpiresWhenTwoParticlesMayHaveClosedTheInnerSkin) {
