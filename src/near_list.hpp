@@ -83,8 +83,8 @@ class NearList {
   void forget_reference() { has_reference_ = false; }
 
   /// Whether to prune at all. A near list pays for its prune only if it lives long enough:
-  /// in the fresh tiled packing of N = 1M the check fired every ~17 steps and the run was
-  /// 10-30 % slower than without (bench/RESULTS.md section 11). So pruning waits while
+  /// a prune costs about one to two steps (bench/RESULTS.md section 11), and in the fresh
+  /// tiled packing of N = 1M a near list would live ~12 steps. So pruning waits while
   ///  - the Verlet list's last build interval times near_skin / skin (the near list's
   ///    lifetime if the particles move steadily) is below `min_lifetime` steps
   ///    (NeighbourSettings::near_min_lifetime; 0 prunes always), or

@@ -24,7 +24,7 @@ struct NeighbourSettings {
   double near_skin = 0.05;
   /// A near list that lives fewer steps pauses pruning for a while (NearList::paused); 0:
   /// never pause.
-  std::int64_t near_min_lifetime = 24;
+  std::int64_t near_min_lifetime = 32;
 };
 
 class NeighbourSearch {

@@ -121,6 +121,18 @@ TEST(NearList, PrunesOnlyIfTheVerletListsBuildIntervalPredictsALongEnoughLife) {
   EXPECT_FALSE(near.worth_pruning(0.04, 0.2, 24));
 }
 
+TEST(NearList, TheDefaultPolicyPrunesAQuietPacking) {
+  const NeighbourSettings defaults;
+  Simulation whole = sheared(0.0, 0, 2e-4, 2e-4);
+  whole.run(600);
+  Simulation pruned = sheared(defaults.near_skin, defaults.near_min_lifetime, 2e-4, 2e-4);
+  pruned.run(600);
+  EXPECT_TRUE(pruned.near_list().active());
+  EXPECT_GE(pruned.near_list().prunes(), 1);
+  EXPECT_LT(pruned.near_list().list().size(), pruned.verlet_list().size());
+  expect_bitwise_equal(whole, pruned);
+}
+
 TEST(NearList, APausedRunIsBitwiseTheUnprunedRun) {
   Simulation whole = sheared(0.0);
   whole.run(400);
@@ -201,6 +213,7 @@ TEST(NearList, DisksApproachingFromBeyondTheInnerSkinStillCollide) {
     s.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 0.5, true, true};
     s.neighbours.skin = 0.2;
     s.neighbours.near_skin = near_skin;
+    s.neighbours.near_min_lifetime = 0;  // the check is under test, not the policy
     Simulation sim(p, LeesEdwardsBox(20.0, 20.0, 0.0, 0.05), s);
     sim.run(1);
     if (near_skin > 0.0) EXPECT_EQ(sim.near_list().list().size(), 0u);  // pruned
@@ -243,6 +256,7 @@ TEST(NearList, APairDroppedAgainIsCaughtByTheNextCheck) {
     s.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 0.5, true, true};
     s.neighbours.skin = 1.0;  // the racers rebuild the Verlet list every 500 steps only
     s.neighbours.near_skin = near_skin;
+    s.neighbours.near_min_lifetime = 0;  // the check is under test, not the policy
     Simulation sim(p, LeesEdwardsBox(40.0, 40.0, 0.0, 0.05), s);
     sim.run(100);
     if (near_skin > 0.0) {
