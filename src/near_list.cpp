@@ -233,6 +233,18 @@ void NearList::write_back_histories(VerletList& full) const {
   }
 }
 
+void NearList::refresh_histories(const VerletList& full) {
+  const std::int64_t nnear = static_cast<std::int64_t>(list_.size());
+  const std::uint32_t* to_full = full_index_.data();
+  double *hx = list_.history_x.data(), *hy = list_.history_y.data();
+  const double *full_hx = full.history_x.data(), *full_hy = full.history_y.data();
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < nnear; ++k) {
+    hx[k] = full_hx[to_full[k]];
+    hy[k] = full_hy[to_full[k]];
+  }
+}
+
 void NearList::write_back_records(VerletList& full) const {
   // A pass over all of the Verlet list's pairs: the dropped ones get zero records (what the
   // kernel writes for a pair that does not touch).

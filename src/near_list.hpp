@@ -72,6 +72,9 @@ class NearList {
   double offset() const { return offset_; }
   /// Copy the kept pairs' histories into `full` (the list pruned from, unchanged since).
   void write_back_histories(VerletList& full) const;
+  /// The reverse: take the kept pairs' histories from `full`, after an evaluation on it
+  /// (a sampled step) while this list stays valid.
+  void refresh_histories(const VerletList& full);
   /// Copy the kept pairs' force records into `full` and zero the others': with the
   /// histories, `full` is then what running the kernels on it would have made.
   void write_back_records(VerletList& full) const;

@@ -62,10 +62,20 @@ ShiftTable Simulation::prepare_force_evaluation(std::int64_t state_step, bool pr
   const ShiftTable shifts = ShiftTable::make(box_.lx(), box_.ly(),
                                              search_.list_offset(box_, step_),
                                              box_.boundary_velocity());
-  if (prune && settings_.neighbours.near_skin > 0.0)
+  kernels_on_near_ = false;
+  if (prune && settings_.neighbours.near_skin > 0.0) {
     maybe_prune(shifts);
-  else
-    retire_near_list();
+    kernels_on_near_ = near_.active();
+    if (kernels_on_near_ && near_histories_stale_) {
+      near_.refresh_histories(list_);
+      near_histories_stale_ = false;
+    }
+  } else if (near_.active()) {
+    // This evaluation runs on the whole list, which then holds the newest histories; the
+    // near list stays valid (its check goes on) and takes them back before it runs again.
+    sync_histories();
+    near_histories_stale_ = true;
+  }
   return shifts;
 }
 
@@ -91,6 +101,7 @@ void Simulation::maybe_prune(const ShiftTable& shifts) {
   ensure_owner_groups();
   near_.prune(list_, particles_, shifts, near_skin, search_.list_offset(box_, step_), box_.ly(),
               renew);
+  near_histories_stale_ = false;
   near_pruned_at_ = step_;
   near_schedule_stale_ = true;
 }
@@ -112,6 +123,7 @@ void Simulation::retire_near_list() {
   // The records are brought over only when asked for (verlet_list()): at N = 1M zeroing the
   // dropped pairs' records at every prune moved ~100 MB.
   sync_histories();
+  near_histories_stale_ = false;
   near_.deactivate();
   near_displacement_valid_ = false;
 }
@@ -287,7 +299,7 @@ void Simulation::streamed_step(bool open_next, BlockRecorder* recorder) {
     balancer_.reset(threads, chunks_now);
     schedule_stale_ = near_schedule_stale_ = true;
   }
-  const bool near = near_.active();
+  const bool near = kernels_on_near_;
   VerletList& list = active_list();
   StreamSchedule& plan = near ? near_schedule_ : schedule_;
   bool& stale = near ? near_schedule_stale_ : schedule_stale_;
@@ -414,7 +426,7 @@ void Simulation::restore(Snapshot s) {
   particles_.update_integration_factors(settings_.dt, settings_.inertia);
   near_.deactivate();  // pruned from the list being replaced
   near_.forget_reference();
-  histories_behind_ = records_behind_ = false;
+  histories_behind_ = records_behind_ = near_histories_stale_ = false;
   near_displacement_valid_ = false;
   list_ = std::move(s.list);
   list_.update_pair_constants(particles_.mass.data(), particles_.radius.data());

@@ -265,8 +265,8 @@ class Simulation {
   /// Before the kernel runs: rebuild if due, refresh stale rows; the image shifts of the
   /// geometry (that of step n for the evaluation made during step n + 1, whose positions
   /// are those of `state_step` = n + 1).
-  /// With `prune`, the kernels may run on the near list (not for a recording or setup
-  /// evaluation, which run on the Verlet list).
+  /// With `prune`, the kernels may run on the near list; without (a recording or setup
+  /// evaluation), on the Verlet list, with the near list kept for the next plain step.
   ShiftTable prepare_force_evaluation(std::int64_t state_step, bool prune);
   ParticleView particle_view() const;
   /// First half of a step: opening half kick, drift, skin measurement, kinematic rows.
@@ -292,7 +292,7 @@ class Simulation {
   /// check fires (near_list.hpp).
   void maybe_prune(const ShiftTable& shifts);
   /// The list the kernels run on: the near list if active, else the Verlet list.
-  VerletList& active_list() { return near_.active() ? near_.list() : list_; }
+  VerletList& active_list() { return kernels_on_near_ ? near_.list() : list_; }
   /// Copy the near list's histories and records into the Verlet list if it is behind.
   void sync_verlet_list() const;
   void sync_histories() const;
@@ -312,6 +312,8 @@ class Simulation {
   DisplacementMaxima near_displacement_;  ///< against the near list's reference
   bool near_displacement_valid_ = false;
   std::int64_t near_pruned_at_ = 0;  ///< step of the last prune (for its lifetime)
+  bool kernels_on_near_ = false;       ///< this evaluation runs on near_ (set when prepared)
+  bool near_histories_stale_ = false;  ///< list_ holds newer histories than the active near_
   ContactKernelFn update_kernel_ = nullptr, setup_kernel_ = nullptr;
   ParticlePassFn particle_pass_ = nullptr;  ///< per-particle passes for the kernel's ISA
   DisplacementMaxima displacement_;         ///< measured by kick_drift() for the rebuild decision

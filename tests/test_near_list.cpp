@@ -185,6 +185,28 @@ TEST(NearList, SampledStepsSeeEveryContactAsWithoutPruning) {
   expect_bitwise_equal(whole, pruned);
 }
 
+TEST(NearList, SamplingKeepsTheNearList) {
+  const NeighbourSettings defaults;
+  Simulation whole = sheared(0.0, 0, 2e-4, 2e-4);
+  Simulation pruned = sheared(defaults.near_skin, defaults.near_min_lifetime, 2e-4, 2e-4);
+  for (int sample = 0; sample < 12; ++sample) {
+    SummingHook a, b;
+    whole.run(50, a);
+    pruned.run(50, b);
+    EXPECT_EQ(a.contacts, b.contacts);
+    EXPECT_EQ(std::memcmp(&a.sum, &b.sum, sizeof(double)), 0);
+  }
+  // The sampled steps dropped nothing: as many prunes as in the same run unsampled.
+  Simulation plain = sheared(defaults.near_skin, defaults.near_min_lifetime, 2e-4, 2e-4);
+  plain.run(600);
+  EXPECT_GE(plain.near_list().prunes(), 1);
+  EXPECT_EQ(pruned.near_list().prunes(), plain.near_list().prunes());
+  EXPECT_TRUE(pruned.near_list().active());
+  whole.run(20);  // and it runs again on the histories of the sampled steps
+  pruned.run(20);
+  expect_bitwise_equal(whole, pruned);
+}
+
 TEST(NearList, SnapshotAndRestoreWhilePrunedContinueBitwise) {
   Simulation whole = sheared(0.0);
   whole.run(300);
