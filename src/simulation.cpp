@@ -43,6 +43,9 @@ void Simulation::maybe_rebuild(std::int64_t geometry_step, std::int64_t state_st
     if (!rebuild) return;
     retire_near_list();  // the rebuild carries the histories over from list_
     near_.forget_reference();  // the rebuild wraps and may re-sort the particles
+    // The rebuild zeroes the records (the next evaluation writes them) and renumbers the
+    // pairs, so the near list's records are no longer to be copied over.
+    records_behind_ = false;
     near_.note_build(geometry_step);
     const NeighbourSearch::WrapResult w = search_.rebuild(particles_, box_, geometry_step, list_);
     crossings_ += w.crossings;
