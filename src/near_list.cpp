@@ -204,8 +204,8 @@ void NearList::mark_fast_particles(const Particles& p, double near_skin, double 
   std::int64_t fast = 0;
 #pragma omp parallel for schedule(static) reduction(+ : fast)
   for (std::int64_t a = 0; a < ni; ++a) {
-    const double u2 = detail::non_affine_displacement_sq(p.x[a], p.y[a], old,
-                                                         static_cast<std::size_t>(a));
+    const double u2 =
+        detail::non_affine_displacement_sq(p.x[a], p.y[a], old, static_cast<std::size_t>(a));
     const bool is_fast = !(u2 < threshold * threshold);  // a NaN is fast too
     weight[a] = is_fast ? 0.0 : 1.0;
     fast += is_fast;

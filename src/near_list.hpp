@@ -20,8 +20,9 @@
 // A pair left out is farther apart than R_i + R_j + near_skin, has no tangential history
 // (a pair with history is always kept) and joins two particles the check watches, so until
 // it fires the pair cannot touch, its force records are zero and its history stays zero:
-// exactly what the kernel would have computed for it. The trajectory is therefore bitwise the same with and without the near
-// list (adding a zero record changes no sum), which tests/test_near_list.cpp checks.
+// exactly what the kernel would have computed for it. The trajectory is therefore bitwise
+// the same with and without the near list (adding a zero record changes no sum), which
+// tests/test_near_list.cpp checks.
 #pragma once
 
 #include <cstdint>
@@ -48,8 +49,8 @@ class NearList {
 
   /// Keep the pairs of `full` (grouped by owner, incident lists built, histories current)
   /// closer than R_i + R_j + near_skin at the current positions, or with a non-zero history.
-  /// `shifts` is the image-shift table
-  /// of the geometry the next force evaluation uses and `offset` its (continuous) offset.
+  /// `shifts` is the image-shift table of the geometry the next force evaluation uses and
+  /// `offset` its (continuous) offset.
   /// The current positions become the displacement reference. With `renew` (the last
   /// prune was for these particles, in this order, with no list build since), every pair
   /// of a particle that moved more than kFastFraction near_skin since then is kept, and
@@ -98,9 +99,8 @@ class NearList {
   bool worth_pruning(double near_skin, double skin, std::int64_t min_lifetime) const {
     if (min_lifetime == 0) return true;
     if (paused()) return false;
-    return build_interval_ == 0 ||
-           static_cast<double>(build_interval_) * near_skin / skin >=
-               static_cast<double>(min_lifetime);
+    return build_interval_ == 0 || static_cast<double>(build_interval_) * near_skin / skin >=
+                                       static_cast<double>(min_lifetime);
   }
   bool paused() const { return pause_builds_ > 0; }
   /// The check fired `lifetime` steps after the prune.
@@ -122,7 +122,9 @@ class NearList {
  private:
   VerletList list_;
   std::vector<std::uint32_t> full_index_;  ///< near pair k is pair full_index_[k] of full
-  std::vector<std::uint32_t> near_index_;  ///< scratch: near index of each full pair (+ a mark)
+  /// Near index of each pair of the list pruned from (kDropped set for the dropped ones):
+  /// kept until the next prune, for write_back_records().
+  std::vector<std::uint32_t> near_index_;
   std::vector<std::uint32_t> entry_next_;  ///< scratch: output slot of each incident entry
   std::vector<std::uint32_t> block_pairs_, block_entries_;  ///< scratch: per-block counts
   /// weight_ 0 for the fast particles of the last prune (whose pairs are all kept), else 1.

@@ -256,7 +256,7 @@ void Simulation::compute_pair_records(BlockRecorder* recorder) {
   if (recorder) recorder->begin(blocks, omp_get_max_threads());
   const KernelCalls calls{kernel, recorder, particle_view(), list_.view(), &shifts, &settings_};
   const std::int64_t nblocks = static_cast<std::int64_t>(blocks);
-records_behind_ = false;  // the setup kernel writes every record of list_
+  records_behind_ = false;  // the setup kernel writes every record of list_
 #pragma omp parallel for schedule(static)
   for (std::int64_t b = 0; b < nblocks; ++b) {
     const std::size_t begin = static_cast<std::size_t>(b) * kRecordingBlock;

@@ -39,8 +39,7 @@ Simulation sheared(double near_skin, std::int64_t min_lifetime = 0, double rate 
   return Simulation(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, rate, 0.05), s);
 }
 
-bool same_bits(const aligned_vector<double>& a, const aligned_vector<double>& b,
-               std::size_t n) {
+bool same_bits(const aligned_vector<double>& a, const aligned_vector<double>& b, std::size_t n) {
   return a.size() >= n && b.size() >= n && std::memcmp(a.data(), b.data(), n * sizeof(double)) == 0;
 }
 
@@ -50,20 +49,25 @@ void expect_bitwise_equal(const Simulation& a, const Simulation& b) {
   const Particles &p = a.particles(), &q = b.particles();
   ASSERT_EQ(p.size(), q.size());
   const std::size_t n = p.size();
-  for (const auto& [name, u, w] :
-       {std::tuple{"x", &p.x, &q.x}, {"y", &p.y, &q.y}, {"vx", &p.vx, &q.vx},
-        {"vy", &p.vy, &q.vy}, {"omega", &p.omega, &q.omega}, {"fx", &p.fx, &q.fx},
-        {"fy", &p.fy, &q.fy}, {"torque", &p.torque, &q.torque}})
+  for (const auto& [name, u, w] : {std::tuple{"x", &p.x, &q.x},
+                                   {"y", &p.y, &q.y},
+                                   {"vx", &p.vx, &q.vx},
+                                   {"vy", &p.vy, &q.vy},
+                                   {"omega", &p.omega, &q.omega},
+                                   {"fx", &p.fx, &q.fx},
+                                   {"fy", &p.fy, &q.fy},
+                                   {"torque", &p.torque, &q.torque}})
     EXPECT_TRUE(same_bits(*u, *w, n)) << name;
   const VerletList &l = a.verlet_list(), &m = b.verlet_list();
   ASSERT_EQ(l.size(), m.size());
   const std::size_t np = l.size();
   EXPECT_EQ(std::memcmp(l.i.data(), m.i.data(), np * sizeof(std::int32_t)), 0);
   EXPECT_EQ(std::memcmp(l.j.data(), m.j.data(), np * sizeof(std::int32_t)), 0);
-  for (const auto& [name, u, w] :
-       {std::tuple{"history_x", &l.history_x, &m.history_x},
-        {"history_y", &l.history_y, &m.history_y}, {"force_x", &l.force_x, &m.force_x},
-        {"force_y", &l.force_y, &m.force_y}, {"torque_unit", &l.torque_unit, &m.torque_unit}})
+  for (const auto& [name, u, w] : {std::tuple{"history_x", &l.history_x, &m.history_x},
+                                   {"history_y", &l.history_y, &m.history_y},
+                                   {"force_x", &l.force_x, &m.force_x},
+                                   {"force_y", &l.force_y, &m.force_y},
+                                   {"torque_unit", &l.torque_unit, &m.torque_unit}})
     EXPECT_TRUE(same_bits(*u, *w, np)) << name;
 }
 
@@ -116,7 +120,7 @@ TEST(NearList, PrunesOnlyIfTheVerletListsBuildIntervalPredictsALongEnoughLife) {
   near.note_build(1080);  // 80 steps x 0.05 / 0.2 = 20 < 24
   EXPECT_FALSE(near.worth_pruning(0.05, 0.2, 24));
   EXPECT_TRUE(near.worth_pruning(0.05, 0.2, 0));  // 0: always
-  near.note_build(1180);  // 100 steps: 25
+  near.note_build(1180);                          // 100 steps: 25
   EXPECT_TRUE(near.worth_pruning(0.05, 0.2, 24));
   EXPECT_FALSE(near.worth_pruning(0.04, 0.2, 24));
 }
@@ -306,8 +310,7 @@ TEST(NearList, PruneKeepsWhatCanTouchInTheVerletListsOrder) {
   const Particles& p = sim.particles();
   const LeesEdwardsBox& box = sim.box();
   const double offset = sim.neighbour_search().list_offset(box, sim.step_count() - 1);
-  const ShiftTable shifts =
-      ShiftTable::make(box.lx(), box.ly(), offset, box.boundary_velocity());
+  const ShiftTable shifts = ShiftTable::make(box.lx(), box.ly(), offset, box.boundary_velocity());
   const double near_skin = 0.03;
   // A far pair given a history must be kept (LAMMPS would carry it until it is zeroed).
   auto gap = [&](std::size_t c) {
@@ -374,8 +377,7 @@ TEST(NearList, PruneKeepsWhatCanTouchInTheVerletListsOrder) {
   full.force_x[dropped[0]] = 7.0;
   near.write_back_records(full);
   EXPECT_EQ(full.force_x[kept[0]], 0.5);
-  for (std::size_t k = 1; k < kept.size(); ++k)
-    ASSERT_EQ(full.force_y[kept[k]], L.force_y[k]);
+  for (std::size_t k = 1; k < kept.size(); ++k) ASSERT_EQ(full.force_y[kept[k]], L.force_y[k]);
   for (std::size_t c : dropped) {
     ASSERT_EQ(full.force_x[c], 0.0);
     ASSERT_EQ(full.torque_unit[c], 0.0);
