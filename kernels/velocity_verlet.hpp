@@ -1,6 +1,7 @@
 // Velocity-Verlet pieces of LAMMPS fix nve/sphere (SPEC.md section 2), over [begin, end).
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 
 namespace dstmd {
@@ -53,6 +54,17 @@ struct DisplacementMaxima {
     add(o.second);
   }
 };
+
+/// The skin check of a list built with `skin` (SPEC.md section 3): true once two particles
+/// may together have closed it, |u_1| + |u_2| + |gamma| (2 R_max + skin) >= skin, with u_1,
+/// u_2 the two largest non-affine displacements since the build and gamma the strain since.
+/// A NaN displacement counts as closed.
+inline bool skin_used_up(const DisplacementMaxima& m, double gamma, double max_radius,
+                         double skin) {
+  return !(std::sqrt(m.first) + std::sqrt(m.second) +
+               std::fabs(gamma) * (2.0 * max_radius + skin) <
+           skin);
+}
 
 /// The affine reference of a skin measurement: positions at a list build (after its wrap)
 /// and the strain accumulated since. Without positions (x0 null) nothing is measured. With

@@ -196,7 +196,7 @@ void NearList::mark_fast_particles(const Particles& p, double near_skin, double 
   weight_.assign(padded_size(n), 1.0);
   exempt_ = 0;
   if (!renew) return;
-  const double gamma = (offset - offset_) / ly;
+  const double gamma = strain_since_prune(offset, ly);
   const double threshold = kFastFraction * near_skin;
   const DisplacementReference old = reference(gamma);
   const std::int64_t ni = static_cast<std::int64_t>(n);
@@ -215,10 +215,7 @@ void NearList::mark_fast_particles(const Particles& p, double near_skin, double 
 
 bool NearList::expired(const DisplacementMaxima& m, double gamma, double max_radius,
                        double near_skin) const {
-  // Same form as the Verlet list's check (NeighbourSearch::needs_rebuild); a NaN expires.
-  return !(std::sqrt(m.first) + std::sqrt(m.second) +
-               std::fabs(gamma) * (2.0 * max_radius + near_skin) <
-           near_skin);
+  return skin_used_up(m, gamma, max_radius, near_skin);
 }
 
 void NearList::write_back_histories(VerletList& full) const {

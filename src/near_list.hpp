@@ -69,8 +69,9 @@ class NearList {
   DisplacementReference reference(double gamma) const {
     return DisplacementReference{x0_.data(), y0_.data(), gamma, weight_.data()};
   }
-  /// Offset of the geometry at the prune.
-  double offset() const { return offset_; }
+  /// Strain since the prune, for a geometry of (continuous) offset `offset` in a box of
+  /// height `ly`.
+  double strain_since_prune(double offset, double ly) const { return (offset - offset_) / ly; }
   /// Copy the kept pairs' histories into `full` (the list pruned from, unchanged since).
   void write_back_histories(VerletList& full) const;
   /// The reverse: take the kept pairs' histories from `full`, after an evaluation on it

@@ -255,8 +255,6 @@ bool NeighbourSearch::needs_rebuild(const Particles& p, const LeesEdwardsBox& bo
 bool NeighbourSearch::needs_rebuild(const DisplacementMaxima& m, const LeesEdwardsBox& box,
                                     std::int64_t geometry_step) const {
   if (!state_.built || settings_.rebuild_every_step) return true;
-  const double gamma = strain_since_build(box, geometry_step);
-  const double max_cutoff = 2.0 * state_.max_radius + settings_.skin;
   // The list is checked every step, so a particle can only get this far by moving more
   // than half a box side minus a skin in one step: no force field of this model does that.
   const double half_side = 0.5 * std::fmin(box.lx(), box.ly());
@@ -266,7 +264,8 @@ bool NeighbourSearch::needs_rebuild(const DisplacementMaxima& m, const LeesEdwar
         fmt::format("a particle moved {:g} relative to the shear flow since the last neighbour "
                     "list build, more than half the box side ({:g})",
                     std::sqrt(m.first), half_side));
-  return std::sqrt(m.first) + std::sqrt(m.second) + std::fabs(gamma) * max_cutoff >= settings_.skin;
+  return skin_used_up(m, strain_since_build(box, geometry_step), state_.max_radius,
+                      settings_.skin);
 }
 
 }  // namespace dstmd

@@ -69,15 +69,15 @@ ShiftTable Simulation::prepare_force_evaluation(std::int64_t state_step, bool pr
   if (prune && settings_.neighbours.near_skin > 0.0) {
     maybe_prune(shifts);
     kernels_on_near_ = near_.active();
-    if (kernels_on_near_ && near_histories_stale_) {
+    if (kernels_on_near_ && newest_histories_ == NewestHistories::verlet_list) {
       near_.refresh_histories(list_);
-      near_histories_stale_ = false;
+      newest_histories_ = NewestHistories::both;
     }
   } else if (near_.active()) {
     // This evaluation runs on the whole list, which then holds the newest histories; the
     // near list stays valid (its check goes on) and takes them back before it runs again.
     sync_histories();
-    near_histories_stale_ = true;
+    newest_histories_ = NewestHistories::verlet_list;
   }
   return shifts;
 }
@@ -86,8 +86,7 @@ void Simulation::maybe_prune(const ShiftTable& shifts) {
   const double near_skin = settings_.neighbours.near_skin;
   const bool measured = near_.active() && near_displacement_valid_;
   const bool expired =
-      measured && near_.expired(near_displacement_,
-                                (search_.list_offset(box_, step_) - near_.offset()) / box_.ly(),
+      measured && near_.expired(near_displacement_, strain_since_prune(step_),
                                 search_.build_state().max_radius, near_skin);
   near_displacement_valid_ = false;
   if (measured && !expired) return;
@@ -104,7 +103,7 @@ void Simulation::maybe_prune(const ShiftTable& shifts) {
   ensure_owner_groups();
   near_.prune(list_, particles_, shifts, near_skin, search_.list_offset(box_, step_), box_.ly(),
               renew);
-  near_histories_stale_ = false;
+  newest_histories_ = NewestHistories::both;  // copied from list_
   near_pruned_at_ = step_;
   near_schedule_stale_ = true;
 }
@@ -117,16 +116,16 @@ void Simulation::sync_verlet_list() const {
 }
 
 void Simulation::sync_histories() const {
-  if (!histories_behind_) return;
+  if (newest_histories_ != NewestHistories::near_list) return;
   near_.write_back_histories(list_);
-  histories_behind_ = false;
+  newest_histories_ = NewestHistories::both;
 }
 
 void Simulation::retire_near_list() {
   // The records are brought over only when asked for (verlet_list()): at N = 1M zeroing the
   // dropped pairs' records at every prune moved ~100 MB.
   sync_histories();
-  near_histories_stale_ = false;
+  newest_histories_ = NewestHistories::both;  // (the near list's, if older, are dropped)
   near_.deactivate();
   near_displacement_valid_ = false;
 }
@@ -210,10 +209,12 @@ bool Simulation::set_skin_reference(ParticlePassArgs& args, std::int64_t geometr
   if (!reference) return false;
   args.list_reference = DisplacementReference{build.x.data(), build.y.data(),
                                               search_.strain_since_build(box_, geometry_step)};
-  if (near_.active())
-    args.near_reference =
-        near_.reference((search_.list_offset(box_, geometry_step) - near_.offset()) / box_.ly());
+  if (near_.active()) args.near_reference = near_.reference(strain_since_prune(geometry_step));
   return true;
+}
+
+double Simulation::strain_since_prune(std::int64_t geometry_step) const {
+  return near_.strain_since_prune(search_.list_offset(box_, geometry_step), box_.ly());
 }
 
 void Simulation::kick_drift() {
@@ -332,10 +333,12 @@ void Simulation::streamed_step(bool open_next, BlockRecorder* recorder) {
   if (recorder) recorder->begin(recording_blocks(list.size()), threads);
   // The schedule's pair ranges start at block boundaries (made with kRecordingBlock).
   const KernelCalls calls{kernel, recorder, particle_view(), list.view(), &shifts, &settings_};
-  if (near)
-    histories_behind_ = records_behind_ = true;
-  else
+  if (near) {
+    newest_histories_ = NewestHistories::near_list;
+    records_behind_ = true;
+  } else {
     records_behind_ = false;  // the kernel writes every record of list_
+  }
   auto own_chunks = [&](int t) {
     for (std::size_t k = s.chunk_begin[t]; k < s.chunk_begin[t + 1]; ++k) {
       calls(t, s.pair_begin[k], s.pair_begin[k + 1]);
@@ -429,7 +432,8 @@ void Simulation::restore(Snapshot s) {
   particles_.update_integration_factors(settings_.dt, settings_.inertia);
   near_.deactivate();  // pruned from the list being replaced
   near_.forget_reference();
-  histories_behind_ = records_behind_ = near_histories_stale_ = false;
+  newest_histories_ = NewestHistories::both;
+  records_behind_ = false;
   near_displacement_valid_ = false;
   list_ = std::move(s.list);
   list_.update_pair_constants(particles_.mass.data(), particles_.radius.data());

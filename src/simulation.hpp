@@ -276,6 +276,8 @@ class Simulation {
   /// particles.
   /// The near list's reference too while it is active.
   bool set_skin_reference(ParticlePassArgs& args, std::int64_t geometry_step) const;
+  /// Strain between the near list's prune and the geometry of `geometry_step`.
+  double strain_since_prune(std::int64_t geometry_step) const;
   /// Keep a pass's maxima (merged over its chunks) for the next skin checks; `measured`:
   /// the pass measured against the current references.
   void take_maxima(const std::vector<SkinMaxima>& maxima, bool measured);
@@ -307,13 +309,17 @@ class Simulation {
   // records up to date from the near list (sync_verlet_list).
   mutable VerletList list_;
   NearList near_;              ///< pruned from list_ between builds (near_list.hpp)
-  // The kernels ran on near_ since its histories / records were last copied into list_.
-  mutable bool histories_behind_ = false, records_behind_ = false;
+  /// Which list holds the newest tangential histories while the near list is active: the
+  /// near list after the kernels ran on it, the Verlet list after an evaluation on the
+  /// whole list (a sampled step), both after a copy either way.
+  enum class NewestHistories { both, near_list, verlet_list };
+  mutable NewestHistories newest_histories_ = NewestHistories::both;
+  /// The kernels ran on near_ since its records were last copied into list_.
+  mutable bool records_behind_ = false;
   DisplacementMaxima near_displacement_;  ///< against the near list's reference
   bool near_displacement_valid_ = false;
   std::int64_t near_pruned_at_ = 0;  ///< step of the last prune (for its lifetime)
   bool kernels_on_near_ = false;       ///< this evaluation runs on near_ (set when prepared)
-  bool near_histories_stale_ = false;  ///< list_ holds newer histories than the active near_
   ContactKernelFn update_kernel_ = nullptr, setup_kernel_ = nullptr;
   ParticlePassFn particle_pass_ = nullptr;  ///< per-particle passes for the kernel's ISA
   DisplacementMaxima displacement_;         ///< measured by kick_drift() for the rebuild decision
