@@ -11,6 +11,17 @@ endif()
 option(DSTMD_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(DSTMD_BUILD_BENCH "Build the Google Benchmark targets" ON)
 option(DSTMD_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
+option(DSTMD_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; sanitizers everywhere)" OFF)
+if(DSTMD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "DSTMD_FUZZ needs clang (libFuzzer): configure with CXX=clang++")
+  endif()
+  # Every object is instrumented for coverage and checked by ASan and UBSan; UBSan stops at
+  # its first report so that the fuzzer keeps the input.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined
+                      -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 # Debian's xsimd CMake target drags in an xtl link dependency that is not needed: use the
@@ -61,6 +72,9 @@ target_compile_options(dstmd PRIVATE -Wall -Wextra)
 if(DSTMD_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(DSTMD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(DSTMD_BUILD_BENCH)
   find_package(benchmark REQUIRED)

@@ -31,8 +31,20 @@ void CellGrid::bin(const double* x, const double* y, std::size_t n, const LeesEd
     throw std::invalid_argument("box too small for a cell grid of width " +
                                 std::to_string(max_cutoff));
   box_ = box;
-  nx_ = static_cast<int>(std::floor(box.lx() / max_cutoff));
-  ny_ = static_cast<int>(std::floor(box.ly() / max_cutoff));
+  // Cells at least a cutoff wide find every pair. In a sparse box (a dilute gas, or a box
+  // 1e150 wide in a corrupt input) cells a cutoff wide would outnumber the particles without
+  // bound, and their count overflow an int: wider cells, at most ~4 per particle, find the
+  // same pairs. Dense packings (~0.5 cells per particle at phi = 0.8) never reach the cap.
+  double fx = std::floor(box.lx() / max_cutoff), fy = std::floor(box.ly() / max_cutoff);
+  const double max_cells = 4.0 * static_cast<double>(n) + 64.0;
+  while (fx * fy > max_cells && (fx >= 8.0 || fy >= 6.0)) {
+    if (fx >= 8.0 && (fx >= fy || fy < 6.0))
+      fx = std::floor(0.5 * fx);
+    else
+      fy = std::floor(0.5 * fy);
+  }
+  nx_ = static_cast<int>(fx);
+  ny_ = static_cast<int>(fy);
   wx_ = box.lx() / nx_;
   wy_ = box.ly() / ny_;
   const std::size_t ncell = static_cast<std::size_t>(nx_) * ny_;

@@ -3,7 +3,9 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -13,8 +15,11 @@
 #include <utility>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "input_error.hpp"
 #include "shift_table.hpp"
+#include "tangential_history_map.hpp"
 
 // File layout (all integers and doubles little-endian, doubles as their IEEE-754 bits):
 //
@@ -277,10 +282,27 @@ class Reader {
     if (v > 1) fail(std::string(what) + " is " + std::to_string(v) + ", not 0 or 1");
     return v == 1;
   }
-  template <class V>
-  void f64_array(V& v, std::size_t n) {
-    need(8 * n, "an array");
-    for (std::size_t k = 0; k < n; ++k) v[k] = f64();
+  /// A double that must be finite and at least `lo` (above it when `open`): the ranges the
+  /// profile and data readers enforce, so that a restore never hands the engine a value no
+  /// input could have given it.
+  double f64_at_least(double lo, bool open, const char* what) {
+    const double v = f64();
+    if (!std::isfinite(v) || v < lo || (open && v == lo))
+      fail(fmt::format("{} is {}, expected a finite number{}", what, v,
+                       std::isfinite(lo) ? fmt::format(" {} {}", open ? "above" : "at least", lo)
+                                         : std::string()));
+    return v;
+  }
+  /// A step number: |n| <= 2^53, where step differences and their doubles are exact.
+  std::int64_t step(const char* what) {
+    const std::int64_t n = i64();
+    constexpr std::int64_t kLimit = std::int64_t{1} << 53;
+    if (n > kLimit || n < -kLimit)
+      fail(std::string(what) + " is " + std::to_string(n) + ", beyond +-2^53");
+    return n;
+  }
+  double finite_f64(const char* what) {
+    return f64_at_least(-std::numeric_limits<double>::infinity(), false, what);
   }
 
   /// Enter the section `tag`; returns the reader position where it must end.
@@ -358,9 +380,12 @@ CheckpointContent decode(const std::string& file, const std::vector<std::uint8_t
 
   end = r.begin_section("BOX_");
   {
-    const double lx = r.f64(), ly = r.f64(), rate = r.f64(), dt = r.f64(), s0 = r.f64();
-    const std::int64_t n0 = r.i64();
-    if (!(lx > 0.0 && ly > 0.0 && dt > 0.0)) r.fail("box lengths and dt must be positive");
+    const double lx = r.f64_at_least(0.0, true, "box length Lx");
+    const double ly = r.f64_at_least(0.0, true, "box length Ly");
+    const double rate = r.finite_f64("shear rate");
+    const double dt = r.f64_at_least(0.0, true, "box dt");
+    const double s0 = r.finite_f64("box origin offset");
+    const std::int64_t n0 = r.step("the box's origin step");
     out.box = LeesEdwardsBox(lx, ly, rate, dt, s0, n0);
   }
   r.end_section(end, "BOX_");
@@ -368,25 +393,26 @@ CheckpointContent decode(const std::string& file, const std::vector<std::uint8_t
   end = r.begin_section("ENGN");
   {
     EngineSettings& es = out.settings;
-    es.law.kn = r.f64();
-    es.law.kt = r.f64();
-    es.law.gamma_n = r.f64();
-    es.law.gamma_t = r.f64();
-    es.law.mu = r.f64();
+    es.law.kn = r.f64_at_least(0.0, true, "kn");
+    es.law.kt = r.f64_at_least(0.0, true, "kt");
+    es.law.gamma_n = r.f64_at_least(0.0, false, "gamma_n");
+    es.law.gamma_t = r.f64_at_least(0.0, false, "gamma_t");
+    es.law.mu = r.f64_at_least(0.0, false, "mu");
     es.law.tangential_damping = r.boolean("tangential_damping");
     es.law.mass_weighted_damping = r.boolean("mass_weighted_damping");
     const std::uint8_t shape = r.u8();
     if (shape > 1) r.fail("unknown inertia shape " + std::to_string(shape));
     es.inertia = shape == 0 ? InertiaShape::disc : InertiaShape::sphere;
-    es.dt = r.f64();
-    es.neighbours.skin = r.f64();
+    es.dt = r.f64_at_least(0.0, true, "dt");
+    es.neighbours.skin = r.f64_at_least(0.0, false, "skin");
     es.neighbours.rebuild_every_step = r.boolean("rebuild_every_step");
     es.neighbours.sort_every = r.i32();
-    es.viscous_damping = r.f64();
+    if (es.neighbours.sort_every < 0)
+      r.fail("sort_every is " + std::to_string(es.neighbours.sort_every) + ", expected >= 0");
+    es.viscous_damping = r.f64_at_least(0.0, false, "viscous damping");
     es.kernel = kernel_from_code(r, r.u8());
     out.kernel_used = kernel_from_code(r, r.u8());
     if (out.kernel_used == KernelIsa::automatic) r.fail("the resolved kernel is 'automatic'");
-    if (!(es.dt > 0.0)) r.fail("dt must be positive");
   }
   r.end_section(end, "ENGN");
 
@@ -398,11 +424,22 @@ CheckpointContent decode(const std::string& file, const std::vector<std::uint8_t
   {
     Particles& p = s.particles;
     p.resize(n);
-    for (std::size_t a = 0; a < n; ++a) p.id[a] = r.i64();
+    for (std::size_t a = 0; a < n; ++a) {
+      p.id[a] = r.i64();
+      if (p.id[a] < 1 || p.id[a] > TangentialHistoryMap::kMaxId)
+        r.fail("particle id " + std::to_string(p.id[a]) + " outside 1.." +
+               std::to_string(TangentialHistoryMap::kMaxId));
+    }
+    std::vector<std::int64_t> ids(p.id.begin(), p.id.end());
+    std::sort(ids.begin(), ids.end());
+    if (std::adjacent_find(ids.begin(), ids.end()) != ids.end())
+      r.fail("particle id " + std::to_string(*std::adjacent_find(ids.begin(), ids.end())) +
+             " appears twice");
     for (std::size_t a = 0; a < n; ++a) p.type[a] = r.i32();
-    for (auto* v :
-         {&p.radius, &p.mass, &p.x, &p.y, &p.vx, &p.vy, &p.omega, &p.fx, &p.fy, &p.torque})
-      r.f64_array(*v, n);
+    for (std::size_t a = 0; a < n; ++a) p.radius[a] = r.f64_at_least(0.0, true, "a radius");
+    for (std::size_t a = 0; a < n; ++a) p.mass[a] = r.f64_at_least(0.0, true, "a mass");
+    for (auto* v : {&p.x, &p.y, &p.vx, &p.vy, &p.omega, &p.fx, &p.fy, &p.torque})
+      for (std::size_t a = 0; a < n; ++a) (*v)[a] = r.finite_f64("a particle coordinate");
   }
   r.end_section(end, "PART");
 
@@ -417,7 +454,7 @@ CheckpointContent decode(const std::string& file, const std::vector<std::uint8_t
     for (std::size_t c = 0; c < np; ++c) l.j[c] = r.i32();
     for (std::size_t c = 0; c < np; ++c) l.shift[c] = r.u8();
     for (auto* v : {&l.history_x, &l.history_y, &l.force_x, &l.force_y, &l.torque_unit})
-      r.f64_array(*v, np);
+      for (std::size_t c = 0; c < np; ++c) (*v)[c] = r.finite_f64("a pair's history or force");
     for (auto* v : {&l.incident_start, &l.incident}) {
       const std::size_t m = r.count(4, "incident array");
       v->resize(m);
@@ -451,18 +488,21 @@ CheckpointContent decode(const std::string& file, const std::vector<std::uint8_t
     NeighbourSearch::BuildState& b = s.build;
     b.built = r.boolean("built");
     b.builds = r.i64();
-    b.offset = r.f64();
-    b.max_radius = r.f64();
+    if (b.builds < 0) r.fail("negative build count");
+    // NeighbourSearch stores the box's offset at the build, in [0, Lx).
+    b.offset = r.f64_at_least(0.0, false, "the build's offset");
+    if (!(b.offset < out.box.lx())) r.fail("the build's offset is not below Lx");
+    b.max_radius = r.f64_at_least(0.0, false, "the build's largest radius");
     for (auto* v : {&b.x, &b.y}) {
       const std::size_t m = r.count(8, "build positions");
       v->resize(m);
-      r.f64_array(*v, m);
+      for (std::size_t k = 0; k < m; ++k) (*v)[k] = r.finite_f64("a build position");
     }
   }
   r.end_section(end, "BULD");
 
   end = r.begin_section("STEP");
-  s.step = r.i64();
+  s.step = r.step("the step");
   s.crossings = r.i64();
   s.forces_valid = r.boolean("forces_valid");
   r.end_section(end, "STEP");

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "input_error.hpp"
+#include "tangential_history_map.hpp"
 
 namespace dstmd {
 
@@ -282,7 +283,9 @@ AtomRecord parse_atom(const Parser& ps, const Line& l, const Header& h) {
   AtomRecord a{};
   a.line = l.number;
   a.id = ps.integer(l, 0, "the atom id");
-  if (a.id <= 0) ps.fail(l.number, "expected a positive atom id, found " + l.words[0]);
+  if (a.id <= 0 || a.id > TangentialHistoryMap::kMaxId)
+    ps.fail(l.number, "expected an atom id in 1.." + std::to_string(TangentialHistoryMap::kMaxId) +
+                          " (the tangential history is keyed by id pairs), found " + l.words[0]);
   const std::int64_t type = ps.integer(l, 1, "the atom type");
   if (type < 1 || type > h.atom_types)
     ps.fail(l.number, "expected an atom type in 1.." + std::to_string(h.atom_types) + ", found " +

@@ -25,6 +25,9 @@ double LeesEdwardsBox::offset(std::int64_t step) const {
   const double e = std::fma(n, step_disp_, -p);
   double s = std::fmod(p, lx_) + std::fmod(s0_, lx_);
   s = std::fmod(s, lx_) + e;
+  // e exceeds Lx only when n u is beyond 2^53 Lx (no run gets there): fold once more, so
+  // that the loops below never run more than once.
+  if (!(std::fabs(s) < 2.0 * lx_)) s = std::fmod(s, lx_);
   while (s < 0.0) s += lx_;
   while (s >= lx_) s -= lx_;
   return s;

@@ -225,7 +225,49 @@ std::string describe(const Value& v) {
 // ---------------------------------------------------------------------------------------
 // Parsing TOML text
 
+/// Byte offset of the first ill-formed UTF-8 sequence in `text` (RFC 3629: no overlong
+/// forms, no surrogates, nothing above U+10FFFF), or npos if it is all well-formed.
+std::size_t first_invalid_utf8(const std::string& text) {
+  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(text[k]); };
+  for (std::size_t k = 0; k < text.size();) {
+    const unsigned char b = byte(k);
+    std::size_t len = 0;
+    unsigned char lo = 0x80, hi = 0xBF;  // allowed range of the second byte
+    if (b < 0x80) {
+      len = 1;
+    } else if (b >= 0xC2 && b <= 0xDF) {
+      len = 2;
+    } else if (b >= 0xE0 && b <= 0xEF) {
+      len = 3;
+      if (b == 0xE0) lo = 0xA0;  // overlong
+      if (b == 0xED) hi = 0x9F;  // surrogates
+    } else if (b >= 0xF0 && b <= 0xF4) {
+      len = 4;
+      if (b == 0xF0) lo = 0x90;  // overlong
+      if (b == 0xF4) hi = 0x8F;  // above U+10FFFF
+    } else {
+      return k;
+    }
+    if (k + len > text.size()) return k;
+    for (std::size_t c = 1; c < len; ++c) {
+      const unsigned char cb = byte(k + c);
+      if (cb < (c == 1 ? lo : 0x80) || cb > (c == 1 ? hi : 0xBF)) return k;
+    }
+    k += len;
+  }
+  return std::string::npos;
+}
+
 Value parse_toml(const std::string& text, const std::string& name) {
+  // TOML is UTF-8. Checked here because toml11 3.7 reads past its buffer on some
+  // ill-formed sequences inside multi-line strings (found by tests/fuzz/fuzz_profile).
+  const std::size_t bad = first_invalid_utf8(text);
+  if (bad != std::string::npos) {
+    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + bad, '\n'));
+    throw InputError(name, line, "",
+                     "not valid UTF-8 (byte " + std::to_string(bad + 1) +
+                         " of the file); TOML text must be UTF-8");
+  }
   std::istringstream is(text);
   try {
     return toml::parse<toml::discard_comments, std::map, std::vector>(is, name);

@@ -8,7 +8,7 @@ namespace dstmd {
 std::uint64_t TangentialHistoryMap::key(std::int64_t id_a, std::int64_t id_b) {
   const std::int64_t lo = id_a < id_b ? id_a : id_b;
   const std::int64_t hi = id_a < id_b ? id_b : id_a;
-  if (lo < 0 || hi >= std::int64_t{0xFFFFFFFF})
+  if (lo < 0 || hi > kMaxId)
     throw std::out_of_range("particle id outside [0, 2^32-1) cannot key the history map");
   return (static_cast<std::uint64_t>(lo) << 32) | static_cast<std::uint64_t>(hi);
 }

@@ -24,7 +24,10 @@ struct HistoryVector {
 
 class TangentialHistoryMap {
  public:
-  /// Key of the unordered pair; ids must lie in [0, 2^32 - 1).
+  /// The largest particle id a key can hold (ids lie in [0, kMaxId]); the readers of data
+  /// files and checkpoints refuse larger ones.
+  static constexpr std::int64_t kMaxId = 0xFFFFFFFE;
+  /// Key of the unordered pair; ids must lie in [0, kMaxId].
   static std::uint64_t key(std::int64_t id_a, std::int64_t id_b);
   /// +1 if the history of the ordered pair (a, b) equals the stored vector, -1 if opposite.
   static double orientation(std::int64_t id_a, std::int64_t id_b) { return id_a < id_b ? 1.0 : -1.0; }

@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -343,6 +345,27 @@ class CorruptCheckpoint : public ::testing::Test {
     }
   }
 
+  /// Rewrite the trailing FNV-1a checksum, so that only the decoder's checks can refuse b.
+  static void fix_checksum(std::vector<char>& b) {
+    std::uint64_t h = 14695981039346656037ull;
+    for (std::size_t k = 0; k + 8 < b.size(); ++k) {
+      h ^= static_cast<unsigned char>(b[k]);
+      h *= 1099511628211ull;
+    }
+    for (int k = 0; k < 8; ++k) b[b.size() - 8 + k] = static_cast<char>((h >> (8 * k)) & 0xFF);
+  }
+  /// Offset of the payload of section `tag` (4 bytes tag, 8 bytes length, payload).
+  std::size_t payload_of(const char* tag) const {
+    const std::string all(bytes_.begin(), bytes_.end());
+    const std::size_t at = all.find(tag, 20);
+    EXPECT_NE(at, std::string::npos) << tag;
+    return at + 12;
+  }
+  template <class T>
+  static void put(std::vector<char>& b, std::size_t at, T v) {
+    std::memcpy(b.data() + at, &v, sizeof v);  // little-endian host, as the format
+  }
+
   std::string dir_, good_, bad_;
   std::vector<char> bytes_;
 };
@@ -395,15 +418,66 @@ TEST_F(CorruptCheckpoint, AbsurdCountsAreRefusedBeforeAllocating) {
   std::vector<char> b = bytes_;
   const std::size_t len_at = 20 + 4 + 8;  // header, PROF tag, section length
   for (int k = 0; k < 8; ++k) b[len_at + k] = static_cast<char>(k == 7 ? 0x10 : 0);
-  // Recompute the checksum so that only the structural check can catch it.
-  std::uint64_t h = 14695981039346656037ull;
-  for (std::size_t k = 0; k + 8 < b.size(); ++k) {
-    h ^= static_cast<unsigned char>(b[k]);
-    h *= 1099511628211ull;
-  }
-  for (int k = 0; k < 8; ++k) b[b.size() - 8 + k] = static_cast<char>((h >> (8 * k)) & 0xFF);
+  fix_checksum(b);
   write_bytes(bad_, b);
   expect_refused("cannot fit");
+}
+
+TEST_F(CorruptCheckpoint, ValuesNoInputCouldGiveAreRefused) {
+  // Checksummed files whose numbers are out of the ranges the profile and data readers
+  // enforce: a restore must refuse them rather than hand them to the engine (found by
+  // tests/fuzz/fuzz_checkpoint: a NaN mass reached the time-step check, a step near 2^62
+  // made the Lees-Edwards offset loop without end).
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::size_t box = payload_of("BOX_"), engine = payload_of("ENGN");
+  const std::size_t part = payload_of("PART"), build = payload_of("BULD");
+  const std::size_t step = payload_of("STEP");
+  std::uint64_t n = 0;
+  std::memcpy(&n, bytes_.data() + part, sizeof n);
+  struct Case {
+    const char* what;
+    std::size_t at;
+    double value;
+  };
+  for (const Case& c : {Case{"box length Lx", box, 0.0}, Case{"box length Ly", box + 8, nan},
+                        Case{"shear rate", box + 16, std::numeric_limits<double>::infinity()},
+                        Case{"kn", engine, -1.0}, Case{"mu", engine + 32, nan},
+                        Case{"a radius", part + 8 + 12 * n, 0.0},
+                        Case{"a mass", part + 8 + 20 * n + 8, nan},
+                        Case{"a particle coordinate", part + 8 + 28 * n + 16, nan},
+                        Case{"the build's offset", build + 9, -1.0},
+                        Case{"not below Lx", build + 9, 1e300}}) {
+    SCOPED_TRACE(c.what);
+    std::vector<char> b = bytes_;
+    put(b, c.at, c.value);
+    fix_checksum(b);
+    write_bytes(bad_, b);
+    expect_refused(c.what);
+  }
+  // Ids outside the history map's keys, and a repeated id.
+  for (std::int64_t id : {std::int64_t{0}, std::int64_t{1} << 32}) {
+    std::vector<char> b = bytes_;
+    put(b, part + 8, id);
+    fix_checksum(b);
+    write_bytes(bad_, b);
+    expect_refused("particle id " + std::to_string(id) + " outside 1..4294967294");
+  }
+  {
+    std::vector<char> b = bytes_;
+    std::int64_t first = 0;
+    std::memcpy(&first, b.data() + part + 8, sizeof first);
+    put(b, part + 16, first);
+    fix_checksum(b);
+    write_bytes(bad_, b);
+    expect_refused("particle id " + std::to_string(first) + " appears twice");
+  }
+  for (std::size_t at : {box + 40, step}) {
+    std::vector<char> b = bytes_;
+    put(b, at, std::int64_t{1} << 62);
+    fix_checksum(b);
+    write_bytes(bad_, b);
+    expect_refused("beyond +-2^53");
+  }
 }
 
 TEST_F(CorruptCheckpoint, ChecksummedGarbageIsRefusedOrReadNeverCrashes) {
@@ -417,12 +491,7 @@ TEST_F(CorruptCheckpoint, ChecksummedGarbageIsRefusedOrReadNeverCrashes) {
     const std::size_t at = trial < 200 ? 12 + static_cast<std::size_t>(rng() % 120)
                                        : 12 + static_cast<std::size_t>(rng() % (b.size() - 20));
     b[at] = static_cast<char>(rng() & 0xFF);
-    std::uint64_t h = 14695981039346656037ull;
-    for (std::size_t k = 0; k + 8 < b.size(); ++k) {
-      h ^= static_cast<unsigned char>(b[k]);
-      h *= 1099511628211ull;
-    }
-    for (int k = 0; k < 8; ++k) b[b.size() - 8 + k] = static_cast<char>((h >> (8 * k)) & 0xFF);
+    fix_checksum(b);
     write_bytes(bad_, b);
     try {
       const CheckpointContent c = read_checkpoint(bad_);

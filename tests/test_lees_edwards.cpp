@@ -45,6 +45,18 @@ TEST(LeesEdwardsBox, OffsetIsExactAtAStrainOfOneMillion) {
   EXPECT_GT(std::fabs(acc - exact_offset(10'000'000, u, l)), 1e-10);
 }
 
+TEST(LeesEdwardsBox, OffsetStaysInTheCellWhenTheProductOverflowsItsPrecision) {
+  // n u far beyond 2^53 Lx (a restored step near 2^53 at an absurd rate): the rounding
+  // error of the product is then many box lengths, and folding it by repeated additions of
+  // Lx took ~1e12 iterations (found by tests/fuzz/fuzz_checkpoint).
+  const LeesEdwardsBox box(10.0, 10.0, 1e14, 0.05);  // u = 5e13 per step
+  for (std::int64_t n : {std::int64_t{1} << 53, -(std::int64_t{1} << 53), std::int64_t{3}}) {
+    const double s = box.offset(n);
+    EXPECT_GE(s, 0.0) << n;
+    EXPECT_LT(s, 10.0) << n;
+  }
+}
+
 TEST(LeesEdwardsBox, OffsetNearIsContinuousAcrossTheWrapOfTheOffset) {
   const LeesEdwardsBox box(10.0, 10.0, 0.01, 0.5);  // u = 0.05 per step
   // Start near the wrap of s at Lx: 190 steps of 0.05 bring s to 9.5, then it wraps to 0.

@@ -79,6 +79,41 @@ TEST(CellGrid, SmallestGridAndEmptyCells) {
   }
 }
 
+TEST(CellGrid, SparseBoxGetsWiderCellsAndTheSamePairs) {
+  // 24 pairs of touching disks scattered over a box 1e9 cutoffs wide (some across the
+  // boundaries): cells a cutoff wide would number 1e18 and overflow the int cell index
+  // (found by tests/fuzz/fuzz_checkpoint). Wider cells must find exactly the same pairs.
+  const double skin = 0.2, cut = 1.6, l = 1.6e9;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, l);
+  Particles p;
+  p.resize(48);
+  for (std::size_t a = 0; a < 48; a += 2) {
+    const double x = a < 8 ? l - 0.4 : u(rng), y = a >= 8 && a < 16 ? l - 0.3 : u(rng);
+    p.x[a] = x;
+    p.y[a] = y;
+    p.x[a + 1] = std::fmod(x + 0.9, l);
+    p.y[a + 1] = std::fmod(y + 0.3, l);
+  }
+  for (std::size_t a = 0; a < 48; ++a) {
+    p.id[a] = static_cast<std::int64_t>(a + 1);
+    p.radius[a] = 0.5;
+  }
+  const LeesEdwardsBox box(l, l, 0.0, 0.05);
+  CellGrid grid;
+  grid.bin(p.x.data(), p.y.data(), 48, box, cut);
+  EXPECT_LE(static_cast<double>(grid.columns()) * grid.rows(), 4.0 * 48 + 64);
+  EXPECT_GE(grid.columns(), 4);
+  EXPECT_GE(grid.rows(), 3);
+  for (double offset : {0.0, 0.37 * l, l - 0.1}) {
+    std::vector<CandidatePair> fast, slow;
+    grid.candidate_pairs(p.x.data(), p.y.data(), p.radius.data(), offset, skin, fast);
+    brute_force_pairs(p.x.data(), p.y.data(), p.radius.data(), 48, box, offset, skin, slow);
+    EXPECT_EQ(as_set(fast), as_set(slow)) << "offset " << offset;
+    EXPECT_GE(slow.size(), offset == 0.0 ? 24u : 20u);  // the y-crossing pairs move apart
+  }
+}
+
 // All touching pairs at the current positions must be in the list.
 void expect_list_covers_contacts(const Particles& p, const LeesEdwardsBox& box,
                                  const NeighbourSearch& search, const VerletList& list,

@@ -382,6 +382,25 @@ TEST(Profile, TomlSyntaxErrorsNameFileAndLine) {
   EXPECT_EQ(d.line(), 5);
 }
 
+TEST(Profile, IllFormedUtf8IsRefusedWithItsLine) {
+  // toml11 3.7 reads past its buffer on a bad sequence inside a multi-line string (found by
+  // tests/fuzz/fuzz_profile; under ASan a heap overflow): the text is checked first.
+  const InputError ml = parse_error("[system]\nn = 64\n[run]\nsteps = '''\n\xC3\x28'''\n");
+  EXPECT_EQ(ml.line(), 5);
+  EXPECT_NE(std::string(ml.what()).find("not valid UTF-8"), std::string::npos) << ml.what();
+  // Overlong form, surrogate, beyond U+10FFFF, truncated sequence, stray continuation byte.
+  for (const char* bad :
+       {"\xC0\xAF", "\xED\xA0\x80", "\xF4\x90\x80\x80", "\xE2\x82", "\x80"}) {
+    const InputError e = parse_error(std::string("# ") + bad + "\n[system]\nn = 64\n");
+    EXPECT_EQ(e.line(), 1) << e.what();
+    EXPECT_NE(std::string(e.what()).find("byte 3 "), std::string::npos) << e.what();
+  }
+  // Well-formed multi-byte text passes: 2, 3 and 4 bytes (U+00E9, U+20AC, U+1F600).
+  const RunProfile p = parse_profile("# \xC3\xA9 \xE2\x82\xAC \xF0\x9F\x98\x80\n[system]\nn = 64\n",
+                                     "p.toml", ".");
+  EXPECT_EQ(p.packing->n, 64);
+}
+
 TEST(Profile, LoadProfileErrors) {
   try {
     load_profile("/nonexistent/dir/p.toml");
