@@ -86,6 +86,13 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
 
   // 2. Wrap with the offset of this geometry, 3. bin (and re-sort if due).
   const double offset = box.offset(geometry_step);
+  // Only a shear rate whose boundary displacement per step overflows gives a non-finite
+  // offset; the images (and the cell stencil) would be undefined.
+  if (!std::isfinite(offset))
+    throw NumericalInstability(
+        geometry_step, fmt::format("the Lees-Edwards offset is {} (rate {:g} x Ly {:g} x dt "
+                                   "{:g} per step)",
+                                   offset, box.shear_rate(), box.ly(), box.dt()));
   const WrapResult wrapped = wrap_into_primary_cell(p, box, offset, geometry_step);
   if (use_grid) {
     grid_.bin(p.x.data(), p.y.data(), n, box, max_cutoff);

@@ -8,6 +8,7 @@
 #include "shift_table.hpp"
 #include "simulation.hpp"
 #include "test_support.hpp"
+#include "time_step_stability.hpp"
 
 namespace dstmd {
 namespace {
@@ -54,6 +55,19 @@ TEST(LeesEdwardsBox, OffsetStaysInTheCellWhenTheProductOverflowsItsPrecision) {
     const double s = box.offset(n);
     EXPECT_GE(s, 0.0) << n;
     EXPECT_LT(s, 10.0) << n;
+  }
+}
+
+TEST(LeesEdwardsBox, AnOverflowingBoundaryDisplacementStopsTheRunAtTheListBuild) {
+  // rate x Ly x dt = inf: the offset is NaN, and the cell stencil would cast it to an int
+  // (undefined behaviour, found by tests/fuzz/fuzz_checkpoint). The build refuses it.
+  const auto scene = test::random_scene(40, 12.0, 12.0, 3);
+  Simulation sim(scene.particles, LeesEdwardsBox(12.0, 12.0, 1e308, 0.05), EngineSettings{});
+  try {
+    sim.run(1);
+    FAIL() << "expected NumericalInstability";
+  } catch (const NumericalInstability& e) {
+    EXPECT_NE(std::string(e.what()).find("Lees-Edwards offset"), std::string::npos) << e.what();
   }
 }
 
