@@ -164,6 +164,7 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   // block's mostly read by the thread that ran its kernel (the static split of the blocks
   // is close to that of the evaluation).
   std::vector<Segment> segments;
+  segments.reserve(1 + used_chunks_);
   if (serial_records_.size > 0)
     segments.push_back(Segment{&serial_records_, 0, serial_records_.size});
   segments.insert(segments.end(), chunk_segments_.begin(),
