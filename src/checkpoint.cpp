@@ -43,7 +43,10 @@
 //     STEP  step crossings (i64), forces_valid (u8)
 //   u64 checksum          64-bit FNV-1a of every byte before it
 //
-// Every array count is checked against the bytes that remain before anything is allocated.
+// Every array count is checked against the bytes that remain before anything is allocated,
+// every index against the array it addresses, and every number against the range the
+// profile and data readers allow (finite; positive lengths, radii, masses, stiffnesses;
+// ids in 1..2^32-2 and unique; steps within +-2^53; a build offset in [0, Lx)).
 
 namespace dstmd {
 
@@ -489,9 +492,14 @@ CheckpointContent decode(const std::string& file, const std::vector<std::uint8_t
     b.built = r.boolean("built");
     b.builds = r.i64();
     if (b.builds < 0) r.fail("negative build count");
-    // NeighbourSearch stores the box's offset at the build, in [0, Lx).
-    b.offset = r.f64_at_least(0.0, false, "the build's offset");
-    if (!(b.offset < out.box.lx())) r.fail("the build's offset is not below Lx");
+    // A build stores the box's offset then, in [0, Lx). Without a build (after
+    // invalidate(), e.g. a rescaled box) it may be a stale one; it is still bounded, as the
+    // reference that offset_near() unfolds the offset against.
+    b.offset = r.finite_f64("the build's offset");
+    if (b.built && !(b.offset >= 0.0 && b.offset < out.box.lx()))
+      r.fail("the build's offset " + fmt::format("{}", b.offset) + " is not in [0, Lx)");
+    if (!(std::fabs(b.offset) < 1048576.0 * out.box.lx()))
+      r.fail("the build's offset " + fmt::format("{}", b.offset) + " is beyond 2^20 Lx");
     b.max_radius = r.f64_at_least(0.0, false, "the build's largest radius");
     for (auto* v : {&b.x, &b.y}) {
       const std::size_t m = r.count(8, "build positions");

@@ -32,7 +32,8 @@ struct CheckpointContent {
 void write_checkpoint(const std::string& path, const Simulation& sim,
                       const std::string& profile_text);
 /// Throws InputError naming the file on a wrong magic, unknown version, truncation or
-/// checksum mismatch.
+/// checksum mismatch, and on any count, index or value that no run could have written
+/// (ranges as the profile and data readers enforce them; see checkpoint.cpp).
 CheckpointContent read_checkpoint(const std::string& path);
 /// A Simulation in exactly the checkpointed state.
 Simulation restore_simulation(CheckpointContent content);

@@ -445,14 +445,29 @@ TEST_F(CorruptCheckpoint, ValuesNoInputCouldGiveAreRefused) {
                         Case{"a radius", part + 8 + 12 * n, 0.0},
                         Case{"a mass", part + 8 + 20 * n + 8, nan},
                         Case{"a particle coordinate", part + 8 + 28 * n + 16, nan},
-                        Case{"the build's offset", build + 9, -1.0},
-                        Case{"not below Lx", build + 9, 1e300}}) {
+                        Case{"is not in [0, Lx)", build + 9, -1.0},
+                        Case{"is not in [0, Lx)", build + 9, 1e300},
+                        Case{"the build's offset is nan", build + 9, nan}}) {
     SCOPED_TRACE(c.what);
     std::vector<char> b = bytes_;
     put(b, c.at, c.value);
     fix_checksum(b);
     write_bytes(bad_, b);
     expect_refused(c.what);
+  }
+  // Without a build the offset may be stale, but not unbounded.
+  {
+    std::vector<char> b = bytes_;
+    b[build] = 0;  // built = false
+    put(b, build + 9, 1e300);
+    fix_checksum(b);
+    write_bytes(bad_, b);
+    expect_refused("beyond 2^20 Lx");
+    put(b, build + 9, 7.5);  // stale but bounded: accepted (forces then not valid either)
+    put(b, step + 16, std::uint8_t{0});
+    fix_checksum(b);
+    write_bytes(bad_, b);
+    EXPECT_NO_THROW(read_checkpoint(bad_));
   }
   // Ids outside the history map's keys, and a repeated id.
   for (std::int64_t id : {std::int64_t{0}, std::int64_t{1} << 32}) {
