@@ -258,6 +258,44 @@ std::size_t first_invalid_utf8(const std::string& text) {
   return std::string::npos;
 }
 
+/// Deepest nesting of arrays and inline tables in TOML text (brackets and braces outside
+/// strings and comments), and the line where it is first exceeded past `limit` (0 if not).
+int line_nested_beyond(const std::string& text, int limit) {
+  int depth = 0, line = 1;
+  for (std::size_t k = 0; k < text.size(); ++k) {
+    const char c = text[k];
+    if (c == '\n') {
+      ++line;
+    } else if (c == '#') {
+      while (k + 1 < text.size() && text[k + 1] != '\n') ++k;
+    } else if (c == '"' || c == '\'') {
+      // A string: one-line or multi-line (three quotes), basic strings with escapes.
+      const bool multi = text.compare(k, 3, std::string(3, c)) == 0;
+      k += multi ? 3 : 1;
+      for (; k < text.size(); ++k) {
+        if (c == '"' && text[k] == '\\') {
+          ++k;
+          if (k < text.size() && text[k] == '\n') ++line;
+          continue;
+        }
+        if (text[k] == '\n') {
+          ++line;
+          if (!multi) break;  // unterminated: toml11 reports it
+        }
+        if (text[k] == c && (!multi || text.compare(k, 3, std::string(3, c)) == 0)) {
+          if (multi) k += 2;
+          break;
+        }
+      }
+    } else if (c == '[' || c == '{') {
+      if (++depth > limit) return line;
+    } else if (c == ']' || c == '}') {
+      if (depth > 0) --depth;
+    }
+  }
+  return 0;
+}
+
 Value parse_toml(const std::string& text, const std::string& name) {
   // TOML is UTF-8. Checked here because toml11 3.7 reads past its buffer on some
   // ill-formed sequences inside multi-line strings (found by tests/fuzz/fuzz_profile).
@@ -268,6 +306,13 @@ Value parse_toml(const std::string& text, const std::string& name) {
                      "not valid UTF-8 (byte " + std::to_string(bad + 1) +
                          " of the file); TOML text must be UTF-8");
   }
+  // toml11 parses nested arrays by recursion: some thousands of '[' overflow the stack
+  // (found by tests/fuzz/fuzz_profile). No profile key nests deeper than 2.
+  constexpr int kMaxNesting = 32;
+  if (const int line = line_nested_beyond(text, kMaxNesting))
+    throw InputError(name, line, "",
+                     "arrays or inline tables nested deeper than " + std::to_string(kMaxNesting) +
+                         " levels");
   std::istringstream is(text);
   try {
     return toml::parse<toml::discard_comments, std::map, std::vector>(is, name);

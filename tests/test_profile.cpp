@@ -401,6 +401,23 @@ TEST(Profile, IllFormedUtf8IsRefusedWithItsLine) {
   EXPECT_EQ(p.packing->n, 64);
 }
 
+TEST(Profile, DeepNestingIsRefusedBeforeTheParserRecurses) {
+  // toml11 recurses once per '[': thousands of them overflowed the stack (found by
+  // tests/fuzz/fuzz_profile). Refused with the line; brackets in strings and comments and
+  // the shipped forms (arrays, inline tables, table headers) do not count as nesting.
+  const std::string deep = "[system]\nn = 64\n[output.dump]\ncolumns = " +
+                           std::string(100000, '[') + std::string(100000, ']') + "\n";
+  const InputError e = parse_error(deep);
+  EXPECT_EQ(e.line(), 4);
+  EXPECT_NE(std::string(e.what()).find("nested deeper than 32"), std::string::npos) << e.what();
+  const std::string brackets_in_text = "# [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[\n[system]\n"
+                                       "n = 64 # {{{{{{{{{{{{{{{{{{{{{{{{{{{{{{{{{{{{{\n"
+                                       "[output.dump]\nfile = \"[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[.dump\"\n"
+                                       "columns = ['x', \"\"\"y\"\"\", '''\n[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[''']\n";
+  const InputError c = parse_error(brackets_in_text);  // the column name is refused, not the nesting
+  EXPECT_EQ(std::string(c.what()).find("nested"), std::string::npos) << c.what();
+}
+
 TEST(Profile, LoadProfileErrors) {
   try {
     load_profile("/nonexistent/dir/p.toml");
