@@ -220,9 +220,12 @@ void read_atoms(DumpParser& ps, const std::string& item, std::int64_t natoms, Du
   std::istringstream in(item.substr(std::strlen("ITEM: ATOMS")));
   for (std::string c; in >> c;) f.columns.push_back(c);
   if (f.columns.empty()) ps.fail("ITEM: ATOMS without column names");
-  std::vector<std::vector<double>> rows(static_cast<std::size_t>(natoms));
-  for (auto& r : rows)
-    r = ps.numbers(ps.require("an atom row"), f.columns.size(), f.columns.size(), "atom row");
+  // Rows are added as they are read: the declared count alone must not size an allocation
+  // (a corrupt "NUMBER OF ATOMS" of 1e9 asked for 24 GB; found by tests/fuzz/fuzz_lammps_dump).
+  std::vector<std::vector<double>> rows;
+  for (std::int64_t a = 0; a < natoms; ++a)
+    rows.push_back(
+        ps.numbers(ps.require("an atom row"), f.columns.size(), f.columns.size(), "atom row"));
   const auto id_col = std::find(f.columns.begin(), f.columns.end(), "id");
   if (id_col != f.columns.end()) {
     const std::size_t k = static_cast<std::size_t>(id_col - f.columns.begin());

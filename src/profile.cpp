@@ -14,6 +14,7 @@
 #include "profile.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -258,9 +259,19 @@ std::size_t first_invalid_utf8(const std::string& text) {
   return std::string::npos;
 }
 
-/// Deepest nesting of arrays and inline tables in TOML text (brackets and braces outside
-/// strings and comments), and the line where it is first exceeded past `limit` (0 if not).
-int line_nested_beyond(const std::string& text, int limit) {
+/// What toml11 3.7 cannot be given safely, found by tests/fuzz/fuzz_profile: arrays and
+/// inline tables nested deeper than `max_nesting` (it recurses once per '[' and overflows
+/// the stack at some thousands) and binary integers of 64 or more digits (it doubles a
+/// signed place value per digit: overflow, undefined). Scans outside strings and comments;
+/// returns the line and what is wrong, or line 0.
+struct TomlHazard {
+  int line = 0;
+  std::string what;
+};
+TomlHazard toml_hazard(const std::string& text, int max_nesting) {
+  const auto key_char = [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+  };
   int depth = 0, line = 1;
   for (std::size_t k = 0; k < text.size(); ++k) {
     const char c = text[k];
@@ -288,12 +299,23 @@ int line_nested_beyond(const std::string& text, int limit) {
         }
       }
     } else if (c == '[' || c == '{') {
-      if (++depth > limit) return line;
+      if (++depth > max_nesting)
+        return {line, "arrays or inline tables nested deeper than " +
+                          std::to_string(max_nesting) + " levels"};
     } else if (c == ']' || c == '}') {
       if (depth > 0) --depth;
+    } else if (c == '0' && k + 1 < text.size() && text[k + 1] == 'b' &&
+               (k == 0 || !key_char(text[k - 1]))) {
+      std::size_t digits = 0, q = k + 2;
+      for (; q < text.size() && (text[q] == '0' || text[q] == '1' || text[q] == '_'); ++q)
+        digits += text[q] != '_';
+      if (digits > 62)
+        return {line, "binary integer with " + std::to_string(digits) +
+                          " digits; at most 62 are accepted"};
+      k = q - 1;
     }
   }
-  return 0;
+  return {};
 }
 
 Value parse_toml(const std::string& text, const std::string& name) {
@@ -306,13 +328,9 @@ Value parse_toml(const std::string& text, const std::string& name) {
                      "not valid UTF-8 (byte " + std::to_string(bad + 1) +
                          " of the file); TOML text must be UTF-8");
   }
-  // toml11 parses nested arrays by recursion: some thousands of '[' overflow the stack
-  // (found by tests/fuzz/fuzz_profile). No profile key nests deeper than 2.
-  constexpr int kMaxNesting = 32;
-  if (const int line = line_nested_beyond(text, kMaxNesting))
-    throw InputError(name, line, "",
-                     "arrays or inline tables nested deeper than " + std::to_string(kMaxNesting) +
-                         " levels");
+  // No profile key nests deeper than 2.
+  const TomlHazard hazard = toml_hazard(text, 32);
+  if (hazard.line > 0) throw InputError(name, hazard.line, "", hazard.what);
   std::istringstream is(text);
   try {
     return toml::parse<toml::discard_comments, std::map, std::vector>(is, name);

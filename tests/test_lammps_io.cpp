@@ -484,25 +484,22 @@ TEST_F(LammpsIo, OrthogonalDumpHeaderIsRead) {
 }
 
 TEST_F(LammpsIo, MalformedDumpNamesTheLine) {
-  write_text(path("bad.dump"),
-             "ITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp pp\n"
-             "0 4\n-1 3\n-0.5 0.5\nITEM: ATOMS id x\n2 1.5\n1\n");
-  try {
-    read_lammps_dump(path("bad.dump"));
-    ADD_FAILURE() << "no exception";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.line(), 11) << e.what();
-  }
-  write_text(path("short.dump"),
-             "ITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n2\n"
-             "ITEM: BOX BOUNDS pp pp pp\n0 4\n-1 3\n-0.5 0.5\n"
-             "ITEM: ATOMS id x\n2 1.5\n");
-  try {
-    read_lammps_dump(path("short.dump"));
-    ADD_FAILURE() << "no exception";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.line(), 11) << e.what();
-  }
+  const auto expect_refused_at = [&](const std::string& name, const std::string& text, int line) {
+    write_text(path(name), text);
+    try {
+      read_lammps_dump(path(name));
+      ADD_FAILURE() << "no exception for " << name;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.line(), line) << e.what();
+    }
+  };
+  const std::string head = "ITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n";
+  const std::string box = "ITEM: BOX BOUNDS pp pp pp\n0 4\n-1 3\n-0.5 0.5\nITEM: ATOMS id x\n";
+  expect_refused_at("bad.dump", head + "2\n" + box + "2 1.5\n1\n", 11);
+  expect_refused_at("short.dump", head + "2\n" + box + "2 1.5\n", 11);
+  // A declared count far beyond the file: refused at its end, without allocating for the
+  // count (1e12 rows of two doubles would need terabytes; found by fuzz_lammps_dump).
+  expect_refused_at("huge.dump", head + "1000000000000\n" + box + "2 1.5\n1 0.5\n", 12);
 }
 
 TEST_F(LammpsIo, CompareWithDumpFrameUnfoldsLeesEdwardsImages) {

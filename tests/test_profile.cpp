@@ -418,6 +418,19 @@ TEST(Profile, DeepNestingIsRefusedBeforeTheParserRecurses) {
   EXPECT_EQ(std::string(c.what()).find("nested"), std::string::npos) << c.what();
 }
 
+TEST(Profile, LongBinaryIntegersAreRefusedBeforeTheParserOverflows) {
+  // toml11 doubles a signed place value per binary digit: 64 digits overflow it (undefined
+  // behaviour; found by tests/fuzz/fuzz_profile).
+  const InputError e = parse_error("[system]\nn = 0b" + std::string(90, '1') + "\n");
+  EXPECT_EQ(e.line(), 2);
+  EXPECT_NE(std::string(e.what()).find("binary integer with 90 digits"), std::string::npos)
+      << e.what();
+  // Short binary integers, and "0b" inside keys or strings, are left to the parser.
+  EXPECT_EQ(parse("[system]\nn = 0b1000000\n").packing->n, 64);
+  const InputError k = parse_error("[system]\nn0b" + std::string(90, '1') + " = 3\n");
+  EXPECT_NE(std::string(k.what()).find("unknown key"), std::string::npos) << k.what();
+}
+
 TEST(Profile, LoadProfileErrors) {
   try {
     load_profile("/nonexistent/dir/p.toml");
