@@ -187,8 +187,11 @@ class DumpParser {
 
   std::int64_t integer(const std::string& s, const char* what) const {
     const std::vector<double> v = numbers(s, 1, 1, what);
-    if (v[0] != std::floor(v[0]))
-      fail(std::string(what) + ": expected an integer, found '" + s + "'");
+    // LAMMPS writes integers (bigint), read as doubles here: exact up to 2^53, and beyond
+    // that the conversion to int64 would be undefined (found by tests/fuzz/fuzz_lammps_dump).
+    if (v[0] != std::floor(v[0]) || std::fabs(v[0]) > 9007199254740992.0)
+      fail(std::string(what) + ": expected an integer of magnitude at most 2^53, found '" + s +
+           "'");
     return static_cast<std::int64_t>(v[0]);
   }
 

@@ -500,6 +500,8 @@ TEST_F(LammpsIo, MalformedDumpNamesTheLine) {
   // A declared count far beyond the file: refused at its end, without allocating for the
   // count (1e12 rows of two doubles would need terabytes; found by fuzz_lammps_dump).
   expect_refused_at("huge.dump", head + "1000000000000\n" + box + "2 1.5\n1 0.5\n", 12);
+  // An integer beyond what a double holds exactly, whose int64 conversion would be undefined.
+  expect_refused_at("timestep.dump", "ITEM: TIMESTEP\n1e82\n", 2);
 }
 
 TEST_F(LammpsIo, CompareWithDumpFrameUnfoldsLeesEdwardsImages) {
