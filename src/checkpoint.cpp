@@ -435,9 +435,8 @@ CheckpointContent decode(const std::string& file, const std::vector<std::uint8_t
     }
     std::vector<std::int64_t> ids(p.id.begin(), p.id.end());
     std::sort(ids.begin(), ids.end());
-    if (std::adjacent_find(ids.begin(), ids.end()) != ids.end())
-      r.fail("particle id " + std::to_string(*std::adjacent_find(ids.begin(), ids.end())) +
-             " appears twice");
+    const auto repeated = std::adjacent_find(ids.begin(), ids.end());
+    if (repeated != ids.end()) r.fail("particle id " + std::to_string(*repeated) + " appears twice");
     for (std::size_t a = 0; a < n; ++a) p.type[a] = r.i32();
     for (std::size_t a = 0; a < n; ++a) p.radius[a] = r.f64_at_least(0.0, true, "a radius");
     for (std::size_t a = 0; a < n; ++a) p.mass[a] = r.f64_at_least(0.0, true, "a mass");
