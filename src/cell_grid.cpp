@@ -66,73 +66,115 @@ void CellGrid::bin(const double* x, const double* y, std::size_t n, const LeesEd
 }
 
 void CellGrid::candidate_pairs(const double* x, const double* y, const double* radius,
-                               double offset, double skin,
-                               std::vector<CandidatePair>& out) const {
+                               double offset, double skin, std::vector<CandidatePair>& out,
+                               const std::int64_t* id) const {
   // Rows are scanned in fixed blocks over the threads, each block into its own buffer;
   // concatenated in block order the output is the serial order for any thread count.
   constexpr int kRowsPerBlock = 2;
   const int blocks = (ny_ + kRowsPerBlock - 1) / kRowsPerBlock;
   block_pairs_.resize(static_cast<std::size_t>(blocks));
+  block_counts_.resize(static_cast<std::size_t>(blocks));
 #pragma omp parallel for schedule(static)
   for (int b = 0; b < blocks; ++b) {
-    std::vector<CandidatePair>& part = block_pairs_[static_cast<std::size_t>(b)];
-    part.clear();
     const int last = (b + 1) * kRowsPerBlock < ny_ ? (b + 1) * kRowsPerBlock : ny_;
-    scan_rows(x, y, radius, offset, skin, b * kRowsPerBlock, last, part);
+    block_counts_[static_cast<std::size_t>(b)] =
+        scan_rows(x, y, radius, id, offset, skin, b * kRowsPerBlock, last,
+                  block_pairs_[static_cast<std::size_t>(b)]);
   }
   std::size_t total = 0;
-  for (const auto& part : block_pairs_) total += part.size();
+  for (std::size_t count : block_counts_) total += count;
   out.clear();
   reserve_with_headroom(out, total);
-  for (const auto& part : block_pairs_) out.insert(out.end(), part.begin(), part.end());
+  for (std::size_t b = 0; b < block_pairs_.size(); ++b)
+    out.insert(out.end(), block_pairs_[b].begin(),
+               block_pairs_[b].begin() + static_cast<std::ptrdiff_t>(block_counts_[b]));
 }
 
-void CellGrid::scan_rows(const double* x, const double* y, const double* radius, double offset,
-                         double skin, int first_row, int end_row,
-                         std::vector<CandidatePair>& out) const {
+std::size_t CellGrid::scan_rows(const double* x, const double* y, const double* radius,
+                                const std::int64_t* id, double offset, double skin,
+                                int first_row, int end_row,
+                                std::vector<CandidatePair>& out) const {
   const double lx = box_.lx(), ly = box_.ly();
   // Offset in units of columns: the image of bottom-row column c lies over columns
   // c + a (+ a fraction). See the header for the 4-column stencil.
   const int a = static_cast<int>(std::floor(offset / wx_));
-  auto scan = [&](std::uint32_t pi, int cell_j, std::size_t first_j, int kx, int ky) {
+  // The particles a cell's particles are tested against, in one flat list: the cell's own
+  // particles first, then those of its stencil cells with their image shift applied once.
+  // Particle k of the cell tests entries k + 1 onwards, i.e. later particles of its own
+  // cell, then the stencil, in the order of the per-cell loops this replaces; one short
+  // loop per particle instead of five (each mispredicted at its exit), and a branch-free
+  // accept: every candidate is written, and the count advances only for a pair in range.
+  // With ids, a pair is written in canonical orientation (select, no branch: which end has
+  // the smaller id is a coin toss in cell order), and its shift is then that of the other
+  // end's image, precomputed per entry.
+  struct Entry {
+    double x, y, radius;
+    std::int64_t id;
+    std::int32_t index;
+    std::uint8_t shift, flipped_shift;
+  };
+  std::vector<Entry> flat;
+  flat.reserve(64);
+  auto add_cell = [&](int cell, int kx, int ky) {
     const double sx = kx * lx + ky * offset, sy = ky * ly;
-    const double xi = x[pi], yi = y[pi], ri = radius[pi];
-    for (std::size_t q = first_j; q < start_[cell_j + 1]; ++q) {
+    const std::uint8_t k = shift_index(kx, ky), k_flipped = shift_index(-kx, -ky);
+    for (std::size_t q = start_[cell]; q < start_[cell + 1]; ++q) {
       const std::uint32_t pj = order_[q];
-      const double dx = xi - (x[pj] + sx), dy = yi - (y[pj] + sy);
-      const double cut = ri + radius[pj] + skin;
-      if (dx * dx + dy * dy < cut * cut)
-        out.push_back({static_cast<std::int32_t>(pi), static_cast<std::int32_t>(pj),
-                       shift_index(kx, ky)});
+      flat.push_back({x[pj] + sx, y[pj] + sy, radius[pj], id ? id[pj] : 0,
+                      static_cast<std::int32_t>(pj), k, k_flipped});
     }
   };
+  // out keeps its size between rebuilds (a high-water mark, never cleared: growing it
+  // zero-fills), and only its first `count` entries are pairs.
+  std::size_t count = 0;
   for (int cy = first_row; cy < end_row; ++cy) {
     for (int cx = 0; cx < nx_; ++cx) {
       const int c = cy * nx_ + cx;
-      for (std::size_t q = start_[c]; q < start_[c + 1]; ++q) {
-        const std::uint32_t pi = order_[q];
-        scan(pi, c, q + 1, 0, 0);  // same cell, later particles only
-        {                          // right neighbour in the same row
-          const int ux = cx + 1, kx = floor_div(ux, nx_);
-          scan(pi, cy * nx_ + (ux - kx * nx_), start_[cy * nx_ + (ux - kx * nx_)], kx, 0);
+      const std::size_t own = start_[c + 1] - start_[c];
+      if (own == 0) continue;
+      flat.clear();
+      add_cell(c, 0, 0);
+      {  // right neighbour in the same row
+        const int ux = cx + 1, kx = floor_div(ux, nx_);
+        add_cell(cy * nx_ + (ux - kx * nx_), kx, 0);
+      }
+      if (cy + 1 < ny_) {
+        for (int dxc = -1; dxc <= 1; ++dxc) {
+          const int ux = cx + dxc, kx = floor_div(ux, nx_);
+          add_cell((cy + 1) * nx_ + (ux - kx * nx_), kx, 0);
         }
-        if (cy + 1 < ny_) {
-          for (int dxc = -1; dxc <= 1; ++dxc) {
-            const int ux = cx + dxc, kx = floor_div(ux, nx_);
-            const int cj = (cy + 1) * nx_ + (ux - kx * nx_);
-            scan(pi, cj, start_[cj], kx, 0);
-          }
-        } else {
-          // Top row: the row above is the bottom row's image, shifted by the offset.
-          for (int ux = cx - a - 2; ux <= cx - a + 1; ++ux) {
-            const int kx = floor_div(ux, nx_);
-            const int cj = ux - kx * nx_;
-            scan(pi, cj, start_[cj], kx, 1);
-          }
+      } else {
+        // Top row: the row above is the bottom row's image, shifted by the offset.
+        for (int ux = cx - a - 2; ux <= cx - a + 1; ++ux) {
+          const int kx = floor_div(ux, nx_);
+          add_cell(ux - kx * nx_, kx, 1);
+        }
+      }
+      // Room for every candidate of this cell, written unconditionally.
+      const std::size_t most = own * flat.size();
+      if (out.size() < count + most) out.resize(2 * (count + most) + 64);
+      CandidatePair* slot = out.data();
+      const Entry* f = flat.data();
+      const std::size_t nf = flat.size();
+      for (std::size_t k = 0; k < own; ++k) {
+        const double xi = f[k].x, yi = f[k].y, ri = f[k].radius;
+        const std::int64_t idi = f[k].id;
+        const std::int32_t pi = f[k].index;
+        for (std::size_t q = k + 1; q < nf; ++q) {
+          const double dx = xi - f[q].x, dy = yi - f[q].y;
+          const double cut = ri + f[q].radius + skin;
+          // The swap as masks: written as selects, GCC emits a branch on the coin toss.
+          const std::int32_t flip = -static_cast<std::int32_t>(idi > f[q].id);
+          const std::int32_t pj = f[q].index, swap = (pi ^ pj) & flip;
+          const std::uint8_t k = f[q].shift, kf = f[q].flipped_shift;
+          slot[count] = {pi ^ swap, pj ^ swap,
+                         static_cast<std::uint8_t>(k ^ ((k ^ kf) & static_cast<std::uint8_t>(flip)))};
+          count += dx * dx + dy * dy < cut * cut;
         }
       }
     }
   }
+  return count;
 }
 
 void brute_force_pairs(const double* x, const double* y, const double* radius, std::size_t n,

@@ -33,18 +33,23 @@ class CellGrid {
 
   /// All pairs (i, j-image) with |r_ij| < radius_i + radius_j + skin, each once, for the
   /// offset `offset` (in [0, Lx)). Pairs are emitted cell by cell in a fixed order (the
-  /// same for any thread count; rows are scanned in parallel). Not reentrant.
+  /// same for any thread count; rows are scanned in parallel). With `id`, each pair comes
+  /// in canonical orientation, id[i] < id[j] (the shift is then that of j's image seen from
+  /// i); without, i is the particle whose cell was scanned. Not reentrant.
   void candidate_pairs(const double* x, const double* y, const double* radius, double offset,
-                       double skin, std::vector<CandidatePair>& out) const;
+                       double skin, std::vector<CandidatePair>& out,
+                       const std::int64_t* id = nullptr) const;
 
   int columns() const { return nx_; }
   int rows() const { return ny_; }
 
  private:
   int cell_of(double x, double y) const;
-  /// Pairs found from the cells of rows [first_row, end_row), appended in scan order.
-  void scan_rows(const double* x, const double* y, const double* radius, double offset,
-                 double skin, int first_row, int end_row, std::vector<CandidatePair>& out) const;
+  /// Pairs found from the cells of rows [first_row, end_row), in scan order: the first
+  /// `count` (returned) entries of `out`, which is grown as needed and never shrunk.
+  std::size_t scan_rows(const double* x, const double* y, const double* radius, const std::int64_t* id,
+                 double offset, double skin, int first_row, int end_row,
+                 std::vector<CandidatePair>& out) const;
   LeesEdwardsBox box_;
   int nx_ = 0, ny_ = 0;
   double wx_ = 0, wy_ = 0;
@@ -52,6 +57,7 @@ class CellGrid {
   std::vector<std::uint32_t> order_;
   std::vector<std::uint32_t> cell_, fill_;  // scratch of bin, kept between rebuilds
   mutable std::vector<std::vector<CandidatePair>> block_pairs_;  // scratch of candidate_pairs
+  mutable std::vector<std::size_t> block_counts_;
 };
 
 /// O(N^2) reference: every pair with its minimum image, |r_ij| < R_i + R_j + skin.

@@ -7,50 +7,85 @@
 #include <utility>
 
 #include "shift_table.hpp"
+#include "parallel_counting_sort.hpp"
 #include "small_sort.hpp"
 #include "time_step_stability.hpp"
 
 namespace dstmd {
 
+
 NeighbourSearch::WrapResult wrap_into_primary_cell(Particles& p, const LeesEdwardsBox& box,
                                                    double offset, std::int64_t step) {
   const double lx = box.lx(), ly = box.ly(), vb = box.boundary_velocity();
-  NeighbourSearch::WrapResult result;
-  for (std::size_t a = 0; a < p.size(); ++a) {
-    const double vx_before = p.vx[a];
-    // A particle of a physical trajectory is at most a skin and a strain's worth outside
-    // (data files: a few boxes); far away it is a blown-up integration, and there the loops
-    // below would not end (y - Ly == y once |y| >> Ly).
-    if (!(std::fabs(p.y[a]) < kFarCells * ly) || !(std::fabs(p.x[a]) < kFarCells * lx))
-      throw NumericalInstability(
-          step, fmt::format("particle id {} is at ({:g}, {:g}), not within {:g} box lengths "
-                            "of the primary cell [0, {:g}) x [0, {:g})",
-                            p.id[a], p.x[a], p.y[a], kFarCells, lx, ly));
-    while (p.y[a] >= ly) {
-      p.y[a] -= ly;
-      p.x[a] -= offset;
-      p.vx[a] -= vb;
-      ++result.crossings;
+  const std::size_t n = p.size();
+  // Over the threads in fixed chunks. The kinetic energy change is summed afterwards in
+  // particle order over the particles that crossed (the others add exactly 0), so it is the
+  // serial sum for any thread count.
+  constexpr std::size_t kChunk = 2048;
+  const std::int64_t chunks = static_cast<std::int64_t>((n + kChunk - 1) / kChunk);
+  struct Crossed {
+    std::size_t particle;
+    double vx_before;
+  };
+  std::vector<std::vector<Crossed>> crossed(static_cast<std::size_t>(chunks));
+  std::int64_t crossings = 0;
+  std::size_t far = n;  // the first particle too far out (or not finite), if any
+#pragma omp parallel for schedule(static) reduction(+ : crossings) reduction(min : far)
+  for (std::int64_t k = 0; k < chunks; ++k) {
+    const std::size_t first = static_cast<std::size_t>(k) * kChunk;
+    const std::size_t last = std::min(first + kChunk, n);
+    for (std::size_t a = first; a < last; ++a) {
+      // A particle of a physical trajectory is at most a skin and a strain's worth outside
+      // (data files: a few boxes); far away it is a blown-up integration, and there the
+      // loops below would not end (y - Ly == y once |y| >> Ly).
+      if (!(std::fabs(p.y[a]) < kFarCells * ly) || !(std::fabs(p.x[a]) < kFarCells * lx)) {
+        far = std::min(far, a);
+        continue;
+      }
+      const double vx_before = p.vx[a];
+      std::int64_t crossed_here = 0;
+      while (p.y[a] >= ly) {
+        p.y[a] -= ly;
+        p.x[a] -= offset;
+        p.vx[a] -= vb;
+        ++crossed_here;
+      }
+      while (p.y[a] < 0.0) {
+        p.y[a] += ly;
+        p.x[a] += offset;
+        p.vx[a] += vb;
+        ++crossed_here;
+      }
+      if (p.y[a] >= ly) {
+        // y = -tiny + ly rounded to ly: the particle sits at y = 0 of this cell, so the
+        // crossing is undone (image shift of x and vx included), as LAMMPS Domain::pbc does.
+        p.y[a] = 0.0;
+        p.x[a] -= offset;
+        p.vx[a] -= vb;
+        --crossed_here;
+      }
+      if (p.vx[a] != vx_before) crossed[static_cast<std::size_t>(k)].push_back({a, vx_before});
+      crossings += crossed_here;
+      // fmod(x, Lx) is x itself inside [0, Lx): only particles outside pay for it.
+      if (!(p.x[a] >= 0.0 && p.x[a] < lx)) {
+        p.x[a] = std::fmod(p.x[a], lx);
+        if (p.x[a] < 0.0) p.x[a] += lx;
+        if (p.x[a] >= lx) p.x[a] = 0.0;
+      }
     }
-    while (p.y[a] < 0.0) {
-      p.y[a] += ly;
-      p.x[a] += offset;
-      p.vx[a] += vb;
-      ++result.crossings;
-    }
-    if (p.y[a] >= ly) {
-      // y = -tiny + ly rounded to ly: the particle sits at y = 0 of this cell, so the
-      // crossing is undone (image shift of x and vx included), as LAMMPS Domain::pbc does.
-      p.y[a] = 0.0;
-      p.x[a] -= offset;
-      p.vx[a] -= vb;
-      --result.crossings;
-    }
-    result.kinetic_energy_change += 0.5 * p.mass[a] * (p.vx[a] * p.vx[a] - vx_before * vx_before);
-    p.x[a] = std::fmod(p.x[a], lx);
-    if (p.x[a] < 0.0) p.x[a] += lx;
-    if (p.x[a] >= lx) p.x[a] = 0.0;
   }
+  if (far < n)
+    throw NumericalInstability(
+        step, fmt::format("particle id {} is at ({:g}, {:g}), not within {:g} box lengths "
+                          "of the primary cell [0, {:g}) x [0, {:g})",
+                          p.id[far], p.x[far], p.y[far], kFarCells, lx, ly));
+  NeighbourSearch::WrapResult result;
+  result.crossings = crossings;
+  for (const auto& chunk : crossed)
+    for (const Crossed& c : chunk)
+      result.kinetic_energy_change +=
+          0.5 * p.mass[c.particle] *
+          (p.vx[c.particle] * p.vx[c.particle] - c.vx_before * c.vx_before);
   return result;
 }
 
@@ -101,51 +136,51 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
       grid_.bin(p.x.data(), p.y.data(), n, box, max_cutoff);
     }
     grid_.candidate_pairs(p.x.data(), p.y.data(), p.radius.data(), offset, settings_.skin,
-                          candidates_);
+                          candidates_, p.id.data());
   } else {
     brute_force_pairs(p.x.data(), p.y.data(), p.radius.data(), n, box, offset, settings_.skin,
                       candidates_);
-  }
-
-  // 4. Dense list with the migrated history.
-  // Canonical orientation, i the smaller id: the pair's arithmetic then does not depend on
-  // which cell found it, so the force records are bitwise independent of rebuild times and
-  // particle order.
-  const std::int64_t ncand = static_cast<std::int64_t>(candidates_.size());
-#pragma omp parallel for schedule(static)
-  for (std::int64_t q = 0; q < ncand; ++q) {
-    CandidatePair& cp = candidates_[q];
-    if (p.id[cp.i] > p.id[cp.j]) {
-      std::swap(cp.i, cp.j);
-      cp.shift = shift_index(-shift_kx(cp.shift), -shift_ky(cp.shift));
+    // 4. Canonical orientation, i the smaller id (the grid emits its pairs so): the pair's
+    // arithmetic then does not depend on which cell found it, so the force records are
+    // bitwise independent of rebuild times and particle order.
+    for (CandidatePair& cp : candidates_) {
+      if (p.id[cp.i] > p.id[cp.j]) {
+        std::swap(cp.i, cp.j);
+        cp.shift = shift_index(-shift_kx(cp.shift), -shift_ky(cp.shift));
+      }
     }
   }
-  // Pairs grouped by their owner, the endpoint of smaller index (counting sort), each group
-  // in (partner id, shift) order. Every pair of particle a then sits in the group of a
-  // particle <= a: once the kernel has passed a's group, a's forces are complete, which
-  // lets a run stream kernel, reduction and integration chunk by chunk (ARCHITECTURE.md).
+  // 5. Dense list with the migrated history. Pairs grouped by their owner, the endpoint of
+  // smaller index (counting sort), each group in (partner id, shift) order. Every pair of
+  // particle a then sits in the group of a particle <= a: once the kernel has passed a's
+  // group, a's forces are complete, which lets a run stream kernel, reduction and
+  // integration chunk by chunk (ARCHITECTURE.md).
   auto owner = [](const CandidatePair& cp) { return owner_of(cp.i, cp.j); };
   auto partner = [](const CandidatePair& cp) { return partner_of(cp.i, cp.j); };
   // Counted straight into the list's owner index (merge_source copied the old one).
   std::vector<std::uint32_t>& group = list.owner_start;
-  group.assign(n + 1, 0);
-  for (const CandidatePair& cp : candidates_) ++group[owner(cp) + 1];
-  for (std::size_t a = 0; a < n; ++a) group[a + 1] += group[a];
   reserve_with_headroom(sorted_, candidates_.size());
   sorted_.resize(candidates_.size());
-  fill_.assign(group.begin(), group.end() - 1);
-  for (const CandidatePair& cp : candidates_) sorted_[fill_[owner(cp)]++] = cp;
+  {
+    const CandidatePair* cand = candidates_.data();
+    KeyedPair* out = sorted_.data();
+    const std::int64_t* id = p.id.data();
+    parallel_counting_sort(
+        candidates_.size(), n, [&](std::size_t q) { return owner(cand[q]); },
+        [&](std::size_t q, std::uint32_t slot) {
+          out[slot] = {sort_key(id[partner(cand[q])], cand[q].shift), cand[q]};
+        },
+        group, sort_counts_);
+  }
 #pragma omp parallel for schedule(static)
   for (std::int64_t a = 0; a < ni; ++a)
     small_sort(sorted_.begin() + group[a], sorted_.begin() + group[a + 1],
-               [&](const CandidatePair& u, const CandidatePair& v) {
-                 return std::pair(p.id[partner(u)], u.shift) < std::pair(p.id[partner(v)], v.shift);
-               });
+               [](const KeyedPair& u, const KeyedPair& v) { return u.key < v.key; });
   list.resize(sorted_.size());
   const std::int64_t np = static_cast<std::int64_t>(sorted_.size());
 #pragma omp parallel for schedule(static)
   for (std::int64_t c = 0; c < np; ++c) {
-    const CandidatePair& cp = sorted_[c];
+    const CandidatePair& cp = sorted_[c].pair;
     list.i[c] = cp.i;
     list.j[c] = cp.j;
     list.shift[c] = cp.shift;
@@ -178,22 +213,28 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
 
   list.update_pair_constants(p.mass.data(), p.radius.data());
 
-  // 5. Incident pairs per particle, ordered by partner id (then shift). The keys are
+  // 6. Incident pairs per particle, ordered by partner id (then shift). The keys are
   // looked up once per entry while filling, so the per-particle sorts compare in registers.
-  list.incident_start.assign(n + 1, 0);
-  for (std::size_t c = 0; c < list.size(); ++c) {
-    ++list.incident_start[list.i[c] + 1];
-    ++list.incident_start[list.j[c] + 1];
-  }
-  for (std::size_t a = 0; a < n; ++a) list.incident_start[a + 1] += list.incident_start[a];
   reserve_with_headroom(incident_items_, 2 * list.size());
   incident_items_.resize(2 * list.size());
-  fill_.assign(list.incident_start.begin(), list.incident_start.end() - 1);
-  for (std::size_t c = 0; c < list.size(); ++c) {
-    const std::int32_t i = list.i[c], j = list.j[c];
-    const std::uint8_t k = list.shift[c];
-    incident_items_[fill_[i]++] = {p.id[j], static_cast<std::uint32_t>(c << 1), k};
-    incident_items_[fill_[j]++] = {p.id[i], static_cast<std::uint32_t>((c << 1) | 1u), k};
+  {
+    // Entry 2c is pair c's i side, 2c + 1 its j side, placed in that order as before.
+    const std::int32_t* li = list.i.data();
+    const std::int32_t* lj = list.j.data();
+    const std::uint8_t* lk = list.shift.data();
+    const std::int64_t* id = p.id.data();
+    IncidentItem* items = incident_items_.data();
+    parallel_counting_sort(
+        2 * list.size(), n,
+        [&](std::size_t e) {
+          return static_cast<std::size_t>((e & 1u) ? lj[e >> 1] : li[e >> 1]);
+        },
+        [&](std::size_t e, std::uint32_t slot) {
+          const std::size_t c = e >> 1;
+          const std::int32_t other = (e & 1u) ? li[c] : lj[c];
+          items[slot] = {sort_key(id[other], lk[c]), static_cast<std::uint32_t>(e)};
+        },
+        list.incident_start, sort_counts_);
   }
   reserve_with_headroom(list.incident, 2 * list.size());
   list.incident.resize(2 * list.size());
@@ -201,14 +242,13 @@ NeighbourSearch::WrapResult NeighbourSearch::rebuild(Particles& p, const LeesEdw
   for (std::int64_t a = 0; a < ni; ++a) {
     const auto first = incident_items_.begin() + list.incident_start[a];
     const auto last = incident_items_.begin() + list.incident_start[a + 1];
-    small_sort(first, last, [](const IncidentItem& u, const IncidentItem& v) {
-      return u.partner_id < v.partner_id || (u.partner_id == v.partner_id && u.shift < v.shift);
-    });
+    small_sort(first, last,
+               [](const IncidentItem& u, const IncidentItem& v) { return u.key < v.key; });
     for (std::uint32_t e = list.incident_start[a]; e < list.incident_start[a + 1]; ++e)
       list.incident[e] = incident_items_[e].entry;
   }
 
-  // 6. Reference state for the skin criterion.
+  // 7. Reference state for the skin criterion.
   state_.x.assign(p.x.begin(), p.x.begin() + static_cast<std::ptrdiff_t>(n));
   state_.y.assign(p.y.begin(), p.y.begin() + static_cast<std::ptrdiff_t>(n));
   state_.offset = offset;

@@ -101,17 +101,27 @@ class NeighbourSearch {
   bool histories_kept_ = false;  ///< the map holds the histories for the next rebuild
 
   TangentialHistoryMap history_map_;
-  std::vector<CandidatePair> candidates_, sorted_;
+  /// The (partner id, shift) order of owner groups and incident lists as one integer, so
+  /// that the tiny sorts compare in registers: ids lie in [0, 2^32) (the history map keys
+  /// them so; its look-ups at the first build refuse others) and shifts in [0, 16).
+  static std::uint64_t sort_key(std::int64_t partner_id, std::uint8_t shift) {
+    return (static_cast<std::uint64_t>(partner_id) << 4) | shift;
+  }
+  struct KeyedPair {
+    std::uint64_t key;
+    CandidatePair pair;
+  };
+  std::vector<CandidatePair> candidates_;
+  std::vector<KeyedPair> sorted_;
   // The previous list's pairs, histories and owner groups, kept for the merge.
   aligned_vector<std::int32_t> old_i_, old_j_;
   aligned_vector<double> old_history_x_, old_history_y_;
   std::vector<std::uint32_t> old_group_;
-  std::vector<std::uint32_t> fill_;  // scratch of the counting sorts
-  /// An incident entry with its sort key looked up once (partner id, shift).
+  std::vector<std::uint32_t> sort_counts_;  // scratch of the counting sorts (per thread)
+  /// An incident entry with its sort key looked up once.
   struct IncidentItem {
-    std::int64_t partner_id;
+    std::uint64_t key;
     std::uint32_t entry;
-    std::uint8_t shift;
   };
   std::vector<IncidentItem> incident_items_;
 };

@@ -9,30 +9,55 @@ namespace dstmd {
 void VerletList::resize(std::size_t n) {
   n_ = n;
   const std::size_t np = padded_size(n);
+  // Sized here (only growth beyond the old size is written), zeroed below over the threads:
+  // a rebuild of N = 16384 spent ~0.1 ms, a tenth of its serial time, in these fills.
   reserve_with_headroom(i, np);
   reserve_with_headroom(j, np);
   reserve_with_headroom(shift, np);
-  i.assign(np, 0);
-  j.assign(np, 0);
-  shift.assign(np, 0);
+  i.resize(np);
+  j.resize(np);
+  shift.resize(np);
   for (auto* a : {&history_x, &history_y, &force_x, &force_y, &torque_unit, &effective_mass,
                   &radius_i, &radius_j}) {
     reserve_with_headroom(*a, np);
-    a->assign(np, 0.0);
+    a->resize(np);
+  }
+  std::int32_t* pi = i.data();
+  std::int32_t* pj = j.data();
+  std::uint8_t* pk = shift.data();
+  double* zeroed[] = {history_x.data(), history_y.data(),      force_x.data(),
+                      force_y.data(),   torque_unit.data(),    effective_mass.data(),
+                      radius_i.data(),  radius_j.data()};
+  const std::int64_t end = static_cast<std::int64_t>(np);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t c = 0; c < end; ++c) {
+    pi[c] = 0;
+    pj[c] = 0;
+    pk[c] = 0;
+    for (double* a : zeroed) a[c] = 0.0;
   }
 }
 
 void VerletList::update_pair_constants(const double* mass, const double* radius) {
-  effective_mass.assign(padded_size(n_), 1.0);
-  radius_i.assign(padded_size(n_), 0.0);
-  radius_j.assign(padded_size(n_), 0.0);
-  const std::int64_t np = static_cast<std::int64_t>(n_);
+  const std::size_t np = padded_size(n_);
+  effective_mass.resize(np);
+  radius_i.resize(np);
+  radius_j.resize(np);
+  const std::int64_t n = static_cast<std::int64_t>(n_);
+  const std::int64_t end = static_cast<std::int64_t>(np);
+  // Padding lanes: m_eff 1 and radii 0 (finite values for the masked lanes of the kernels).
 #pragma omp parallel for schedule(static)
-  for (std::int64_t c = 0; c < np; ++c) {
-    const double mi = mass[i[c]], mj = mass[j[c]];
-    effective_mass[c] = mi * mj / (mi + mj);
-    radius_i[c] = radius[i[c]];
-    radius_j[c] = radius[j[c]];
+  for (std::int64_t c = 0; c < end; ++c) {
+    if (c < n) {
+      const double mi = mass[i[c]], mj = mass[j[c]];
+      effective_mass[c] = mi * mj / (mi + mj);
+      radius_i[c] = radius[i[c]];
+      radius_j[c] = radius[j[c]];
+    } else {
+      effective_mass[c] = 1.0;
+      radius_i[c] = 0.0;
+      radius_j[c] = 0.0;
+    }
   }
 }
 

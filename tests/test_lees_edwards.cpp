@@ -3,6 +3,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <string>
 
 #include "neighbour_search.hpp"
 #include "shift_table.hpp"
@@ -182,6 +184,76 @@ TEST(LeesEdwardsImages, WrapIntoPrimaryCellMapsBothWays) {
   EXPECT_NEAR(p.x[2], 9.75, 1e-14);
   EXPECT_NEAR(w.kinetic_energy_change,
               0.5 * p.mass[0] * (0.2 * 0.2 - 1.0) + 0.5 * p.mass[1] * (1.8 * 1.8 - 1.0), 1e-14);
+}
+
+TEST(LeesEdwardsImages, WrapOfManyParticlesIsTheSerialOneForAnyThreadCount) {
+  // 5000 particles (three of the wrap's chunks), a third of them outside the cell in y, in
+  // x or both: positions, velocities, the crossing count and the kinetic energy change must
+  // be bitwise those of the serial definition, for 1, 2 and 3 threads.
+  const double lx = 40.0, ly = 30.0, offset = 7.3;
+  const LeesEdwardsBox box(lx, ly, 0.02, 0.05);
+  test::SplitMix rng{11};
+  auto u = [&] { return -0.5 + 2.0 * rng.uniform(); };  // [-0.5, 1.5)
+  auto v = [&] { return rng.symmetric(); };
+  Particles start = test::make_particles(5000, 0.5);
+  for (std::size_t a = 0; a < start.size(); ++a) {
+    const bool inside = a % 3 != 0;
+    start.x[a] = (inside ? 0.5 + 0.5 * v() : u()) * lx;
+    start.y[a] = (inside ? 0.5 + 0.5 * v() : u()) * ly;
+    start.vx[a] = v();
+    start.mass[a] = 0.5 + 0.25 * (a % 4);
+  }
+  // The serial definition (SPEC.md section 3), particle by particle.
+  Particles expected = start;
+  std::int64_t crossings = 0;
+  double energy = 0.0;
+  const double vb = box.boundary_velocity();
+  for (std::size_t a = 0; a < expected.size(); ++a) {
+    const double before = expected.vx[a];
+    while (expected.y[a] >= ly) {
+      expected.y[a] -= ly, expected.x[a] -= offset, expected.vx[a] -= vb, ++crossings;
+    }
+    while (expected.y[a] < 0.0) {
+      expected.y[a] += ly, expected.x[a] += offset, expected.vx[a] += vb, ++crossings;
+    }
+    energy += 0.5 * expected.mass[a] * (expected.vx[a] * expected.vx[a] - before * before);
+    expected.x[a] = std::fmod(expected.x[a], lx);
+    if (expected.x[a] < 0.0) expected.x[a] += lx;
+  }
+  ASSERT_GT(crossings, 500);  // about 5000 / 3 / 2
+  for (int threads : {1, 2, 3}) {
+    test::ThreadCount use(threads);
+    Particles p = start;
+    const auto w = wrap_into_primary_cell(p, box, offset, 0);
+    EXPECT_EQ(w.crossings, crossings) << threads << " threads";
+    EXPECT_EQ(w.kinetic_energy_change, energy) << threads << " threads";
+    for (std::size_t a = 0; a < p.size(); ++a) {
+      ASSERT_EQ(p.x[a], expected.x[a]) << "particle " << a << ", " << threads << " threads";
+      ASSERT_EQ(p.y[a], expected.y[a]) << "particle " << a;
+      ASSERT_EQ(p.vx[a], expected.vx[a]) << "particle " << a;
+    }
+  }
+}
+
+TEST(LeesEdwardsImages, WrapNamesTheFirstParticleTooFarOutForAnyThreadCount) {
+  // Two blown-up particles in different chunks of the parallel wrap: the error names the
+  // first in particle order, as the serial loop did, whichever thread finds which.
+  const LeesEdwardsBox box(40.0, 30.0, 0.02, 0.05);
+  for (int threads : {1, 2, 3}) {
+    test::ThreadCount use(threads);
+    Particles p = test::make_particles(5000, 0.5);
+    for (std::size_t a = 0; a < p.size(); ++a) p.x[a] = p.y[a] = 1.0;
+    p.y[4500] = 1e9;
+    p.x[3000] = std::numeric_limits<double>::quiet_NaN();
+    try {
+      wrap_into_primary_cell(p, box, 0.0, 17);
+      FAIL() << "no error, " << threads << " threads";
+    } catch (const NumericalInstability& e) {
+      EXPECT_EQ(e.step(), 17);
+      EXPECT_NE(std::string(e.what()).find("particle id 3001 is at (nan, 1)"), std::string::npos)
+          << e.what();
+    }
+  }
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 
 #include "cell_grid.hpp"
 #include "neighbour_search.hpp"
+#include "parallel_counting_sort.hpp"
 #include "shift_table.hpp"
 #include "small_sort.hpp"
 #include "test_support.hpp"
@@ -58,6 +59,74 @@ TEST(CellGrid, EqualsBruteForceForOffsetsThatAreNotMultiplesOfTheCellWidth) {
       for (const auto& p : fast) image_pairs += shift_ky(p.shift) != 0;
       EXPECT_GT(image_pairs, 10);
     }
+  }
+}
+
+TEST(CellGrid, WithIdsEveryPairComesInCanonicalOrientation) {
+  // The rebuild takes the grid's pairs as they come: with ids, i must be the smaller id and
+  // the shift that of j's image seen from i, i.e. the same pairs as without ids, each
+  // either as found or swapped with the inverse shift.
+  const double skin = 0.3, cut = 2 * 0.7 + skin;
+  const auto scene = test::random_scene(700, 31.0, 23.5, 3);
+  const LeesEdwardsBox box(scene.lx, scene.ly, 0.0, 0.05);
+  std::vector<std::int64_t> id(700);
+  test::SplitMix rng{8};
+  for (std::size_t a = 0; a < id.size(); ++a) id[a] = static_cast<std::int64_t>(a + 1);
+  for (std::size_t a = id.size() - 1; a > 0; --a)  // ids in random order over the cells
+    std::swap(id[a], id[rng.next() % (a + 1)]);
+  CellGrid grid;
+  grid.bin(scene.particles.x.data(), scene.particles.y.data(), 700, box, cut);
+  for (double offset : {0.0, 0.37, 7.77}) {
+    std::vector<CandidatePair> plain, oriented;
+    const Particles& p = scene.particles;
+    grid.candidate_pairs(p.x.data(), p.y.data(), p.radius.data(), offset, skin, plain);
+    grid.candidate_pairs(p.x.data(), p.y.data(), p.radius.data(), offset, skin, oriented,
+                         id.data());
+    ASSERT_EQ(plain.size(), oriented.size());
+    int swapped = 0;
+    for (std::size_t q = 0; q < plain.size(); ++q) {
+      const CandidatePair& a = plain[q];
+      const CandidatePair& b = oriented[q];
+      EXPECT_LT(id[b.i], id[b.j]);
+      if (id[a.i] < id[a.j]) {
+        EXPECT_TRUE(a.i == b.i && a.j == b.j && a.shift == b.shift) << "pair " << q;
+      } else {
+        ++swapped;
+        EXPECT_TRUE(a.i == b.j && a.j == b.i &&
+                    b.shift == shift_index(-shift_kx(a.shift), -shift_ky(a.shift)))
+            << "pair " << q;
+      }
+    }
+    EXPECT_GT(swapped, static_cast<int>(plain.size() / 4));
+  }
+}
+
+TEST(ParallelCountingSort, IsTheSerialStableSortForAnyThreadCount) {
+  // Keys with many repeats and empty buckets; items must land in key order and, within a
+  // key, in input order, whatever the thread count (the rebuild's pair grouping and
+  // incident lists rely on it for thread-count independent lists).
+  const std::size_t count = 10007, keys = 3001;
+  test::SplitMix rng{21};
+  std::vector<std::uint32_t> key(count);
+  for (auto& k : key) k = static_cast<std::uint32_t>(rng.next() % (keys / 2)) * 2;
+  std::vector<std::uint32_t> expected(count);
+  for (std::size_t q = 0; q < count; ++q) expected[q] = static_cast<std::uint32_t>(q);
+  std::stable_sort(expected.begin(), expected.end(),
+                   [&](std::uint32_t a, std::uint32_t b) { return key[a] < key[b]; });
+  for (int threads : {1, 2, 3, 5}) {
+    test::ThreadCount use(threads);
+    std::vector<std::uint32_t> out(count, 0xFFFFFFFFu), start, scratch;
+    parallel_counting_sort(
+        count, keys, [&](std::size_t q) { return key[q]; },
+        [&](std::size_t q, std::uint32_t slot) { out[slot] = static_cast<std::uint32_t>(q); },
+        start, scratch);
+    EXPECT_EQ(out, expected) << threads << " threads";
+    ASSERT_EQ(start.size(), keys + 1);
+    EXPECT_EQ(start.front(), 0u);
+    EXPECT_EQ(start.back(), count);
+    for (std::size_t k = 0; k < keys; ++k)
+      for (std::uint32_t s = start[k]; s < start[k + 1]; ++s)
+        ASSERT_EQ(key[out[s]], k) << "slot " << s << ", " << threads << " threads";
   }
 }
 

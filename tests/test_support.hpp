@@ -1,6 +1,8 @@
 // Helpers shared by the tests: paths and small scene builders.
 #pragma once
 
+#include <omp.h>
+
 #include <cstdint>
 #include <string>
 
@@ -15,6 +17,20 @@ std::string source_dir();
 std::string shared_reference_dir();
 /// A fresh empty temporary directory, unique per call.
 std::string make_temp_dir(const std::string& tag);
+
+/// The enclosing scope runs on `threads` OpenMP threads; the previous count is restored.
+class ThreadCount {
+ public:
+  explicit ThreadCount(int threads) : saved_(omp_get_max_threads()) {
+    omp_set_num_threads(threads);
+  }
+  ~ThreadCount() { omp_set_num_threads(saved_); }
+  ThreadCount(const ThreadCount&) = delete;
+  ThreadCount& operator=(const ThreadCount&) = delete;
+
+ private:
+  int saved_;
+};
 
 /// splitmix64: a tiny, fully specified generator (same numbers on every platform; the
 /// <random> distributions are implementation-defined).
