@@ -1,10 +1,12 @@
 #include "cell_grid.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
 #include "aligned_vector.hpp"
+#include "parallel_counting_sort.hpp"
 #include "shift_table.hpp"
 
 namespace dstmd {
@@ -48,21 +50,28 @@ void CellGrid::bin(const double* x, const double* y, std::size_t n, const LeesEd
   wx_ = box.lx() / nx_;
   wy_ = box.ly() / ny_;
   const std::size_t ncell = static_cast<std::size_t>(nx_) * ny_;
-  start_.assign(ncell + 1, 0);
   std::vector<std::uint32_t>& cell = cell_;  // scratch kept: no fresh pages per rebuild
   cell.resize(n);
-  for (std::size_t p = 0; p < n; ++p) {
-    if (!(x[p] >= 0.0 && x[p] < box.lx() && y[p] >= 0.0 && y[p] < box.ly()))
-      throw std::logic_error("CellGrid::bin: particle " + std::to_string(p) +
-                             " outside the primary cell");
-    cell[p] = static_cast<std::uint32_t>(cell_of(x[p], y[p]));
-    ++start_[cell[p] + 1];
+  const std::int64_t ni = static_cast<std::int64_t>(n);
+  std::int64_t outside = ni;  // the first particle outside the primary cell, if any
+#pragma omp parallel for schedule(static) reduction(min : outside)
+  for (std::int64_t p = 0; p < ni; ++p) {
+    if (!(x[p] >= 0.0 && x[p] < box.lx() && y[p] >= 0.0 && y[p] < box.ly())) {
+      outside = std::min(outside, p);
+      cell[p] = 0;
+    } else {
+      cell[p] = static_cast<std::uint32_t>(cell_of(x[p], y[p]));
+    }
   }
-  for (std::size_t c = 0; c < ncell; ++c) start_[c + 1] += start_[c];
-  order_.assign(n, 0);
-  std::vector<std::uint32_t>& fill = fill_;
-  fill.assign(start_.begin(), start_.end() - 1);
-  for (std::size_t p = 0; p < n; ++p) order_[fill[cell[p]]++] = static_cast<std::uint32_t>(p);
+  if (outside < ni)
+    throw std::logic_error("CellGrid::bin: particle " + std::to_string(outside) +
+                           " outside the primary cell");
+  order_.resize(n);
+  std::uint32_t* order = order_.data();
+  parallel_counting_sort(
+      n, ncell, [&](std::size_t p) { return cell[p]; },
+      [&](std::size_t p, std::uint32_t slot) { order[slot] = static_cast<std::uint32_t>(p); },
+      start_, counts_);
 }
 
 void CellGrid::candidate_pairs(const double* x, const double* y, const double* radius,

@@ -55,7 +55,7 @@ class CellGrid {
   double wx_ = 0, wy_ = 0;
   std::vector<std::uint32_t> start_;  // cell c holds order_[start_[c] .. start_[c+1])
   std::vector<std::uint32_t> order_;
-  std::vector<std::uint32_t> cell_, fill_;  // scratch of bin, kept between rebuilds
+  std::vector<std::uint32_t> cell_, counts_;  // scratch of bin, kept between rebuilds
   mutable std::vector<std::vector<CandidatePair>> block_pairs_;  // scratch of candidate_pairs
   mutable std::vector<std::size_t> block_counts_;
 };
