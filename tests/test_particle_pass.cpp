@@ -23,7 +23,8 @@ struct PassOutput {
 
 /// One fused pass (reduce + closing kick + opening kick + drift + rows) over a sheared
 /// dense scene, with non-trivial forces, records, build positions and viscous drag.
-PassOutput run_pass(ParticlePassFn pass) {
+template <class Pass>
+PassOutput run_pass(Pass pass, bool near = true) {
   static const test::Scene scene = test::relaxed_scene(24, 20, 1.15, 1e-3, 1e-3, 11);
   EngineSettings settings;
   settings.viscous_damping = 0.01;
@@ -51,7 +52,8 @@ PassOutput run_pass(ParticlePassFn pass) {
   a.kick_after_reduce = true;
   a.open = true;
   a.list_reference = DisplacementReference{x0.data(), y0.data(), 3e-4};
-  a.near_reference = DisplacementReference{xn.data(), yn.data(), -1e-4, out.weight.data()};
+  if (near)
+    a.near_reference = DisplacementReference{xn.data(), yn.data(), -1e-4, out.weight.data()};
   // Two uneven ranges: the remainder loops run too.
   const std::size_t cut = p.size() / 3 + 1;
   pass(a, 0, cut, out.maxima);
@@ -113,6 +115,46 @@ TEST(ParticlePass, MeasuresTheDisplacementsAgainstBothReferences) {
   // The weights matter: without them the near maxima would be others.
   const DisplacementMaxima unweighted = top_two(out, out.xn, out.yn, -1e-4);
   EXPECT_TRUE(unweighted.first != near.first || unweighted.second != near.second);
+}
+
+TEST(ParticlePass, TheFusedLoopOfAStreamedStepComputesTheSeparatePassesBitwise) {
+  // A streamed step's pass runs the closing kick, the opening kick, the drift, the skin
+  // measurements and the rows in one loop; it must leave exactly what the separate
+  // functions leave, for ranges with and without a remainder, with and without the near
+  // list's reference.
+  auto separate = [](const ParticlePassArgs& a, std::size_t begin, std::size_t end,
+                     SkinMaxima& maxima) {
+    reduce_pair_forces(a.records, a.radius, a.fx, a.fy, a.torque, begin, end);
+    for (std::size_t k = begin; k < end; ++k) {
+      a.fx[k] -= a.drag * a.vx[k];
+      a.fy[k] -= a.drag * a.vy[k];
+    }
+    half_kick(begin, end, a.half_dt_over_mass, a.half_dt_over_inertia, a.fx, a.fy, a.torque,
+              a.vx, a.vy, a.omega);
+    kick_drift(begin, end, a.dt, a.half_dt_over_mass, a.half_dt_over_inertia, a.fx, a.fy,
+               a.torque, a.vx, a.vy, a.omega, a.x, a.y, a.list_reference, a.near_reference,
+               maxima);
+    pack_kinematic_rows(begin, end, a.x, a.y, a.vx, a.vy, a.rows);
+  };
+  for (bool near : {true, false}) {
+    for (KernelIsa isa : {KernelIsa::sse2, KernelIsa::avx2, KernelIsa::avx512}) {
+      if (!isa_available(isa)) continue;
+      const PassOutput fused = run_pass(select_particle_pass(isa), near);
+      const PassOutput apart = run_pass(separate, near);
+      const Particles &p = fused.particles, &q = apart.particles;
+      for (const auto& [name, a, b] :
+           {std::tuple{"fx", &p.fx, &q.fx}, {"torque", &p.torque, &q.torque}, {"vx", &p.vx, &q.vx},
+            {"vy", &p.vy, &q.vy}, {"omega", &p.omega, &q.omega}, {"x", &p.x, &q.x},
+            {"y", &p.y, &q.y}})
+        EXPECT_TRUE(same_bits(*a, *b)) << isa_name(isa) << " " << name << " near " << near;
+      EXPECT_EQ(fused.rows, apart.rows) << isa_name(isa);
+      EXPECT_EQ(fused.maxima.list.first, apart.maxima.list.first) << isa_name(isa);
+      EXPECT_EQ(fused.maxima.list.second, apart.maxima.list.second) << isa_name(isa);
+      EXPECT_EQ(fused.maxima.near.first, apart.maxima.near.first) << isa_name(isa);
+      EXPECT_EQ(fused.maxima.near.second, apart.maxima.near.second) << isa_name(isa);
+      EXPECT_EQ(fused.maxima.near.first > 0.0, near);
+    }
+  }
 }
 
 TEST(ParticlePass, ReferenceAndSse2UseTheBaseline) {
