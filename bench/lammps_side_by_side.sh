@@ -86,7 +86,7 @@ for k in $(seq 1 "$PAIRS"); do
   loop=$(awk '/^Loop time of/ {print $4}' lmp.$k.log)
   lammps_ns+=("$(awk -v t="$loop" -v n="$N" -v s="$STEPS" 'BEGIN {printf "%.2f", t / (n * s) * 1e9}')")
   "$DSTMD" run run.toml > dstmd.$k.log
-  dstmd_ns+=("$(sed -n 's/^done: .*(\([0-9.]*\) ns per particle-step).*/\1/p' dstmd.$k.log)")
+  dstmd_ns+=("$(dstmd_ns_of dstmd.$k.log)")
   echo "pair $k: LAMMPS ${lammps_ns[-1]} ns/particle-step, dstmd ${dstmd_ns[-1]} ns/particle-step"
 done
 

@@ -62,7 +62,6 @@ TOML
 fi
 
 # "done: ... (X ns per particle-step), B neighbour-list builds, P near-list prunes; ..."
-ns_of() { sed -n 's/^done: .*(\([0-9.]*\) ns per particle-step).*/\1/p' "$1"; }
 counts_of() { sed -n 's/^done: .*), \([0-9]* neighbour-list builds, [0-9]* near-list prunes\).*/\1/p' "$1"; }
 
 old_ns=() new_ns=() ratios=()
@@ -73,8 +72,8 @@ for k in $(seq 1 "$PAIRS"); do
     (cd "$RUNDIR" && OMP_NUM_THREADS=$THREADS "$bin" run --threads "$THREADS" "$PROFILE" \
        > "$WORK/$which.$k.log" 2>&1) || { echo "$which build failed, see $WORK/$which.$k.log" >&2; exit 1; }
   done
-  o=$(ns_of "$WORK/old.$k.log")
-  n=$(ns_of "$WORK/new.$k.log")
+  o=$(dstmd_ns_of "$WORK/old.$k.log")
+  n=$(dstmd_ns_of "$WORK/new.$k.log")
   [ -n "$o" ] && [ -n "$n" ] || { echo "no 'done:' line in $WORK/{old,new}.$k.log" >&2; exit 1; }
   old_ns+=("$o")
   new_ns+=("$n")

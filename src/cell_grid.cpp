@@ -113,7 +113,7 @@ std::size_t CellGrid::scan_rows(const double* x, const double* y, const double* 
   // cell, then the stencil, in the order of the per-cell loops this replaces; one short
   // loop per particle instead of five (each mispredicted at its exit), and a branch-free
   // accept: every candidate is written, and the count advances only for a pair in range.
-  // With ids, a pair is written in canonical orientation (select, no branch: which end has
+  // With ids, a pair is written in canonical orientation (by masks, no branch: which end has
   // the smaller id is a coin toss in cell order), and its shift is then that of the other
   // end's image, precomputed per entry.
   struct Entry {

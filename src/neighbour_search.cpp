@@ -6,13 +6,12 @@
 #include <cmath>
 #include <utility>
 
-#include "shift_table.hpp"
 #include "parallel_counting_sort.hpp"
+#include "shift_table.hpp"
 #include "small_sort.hpp"
 #include "time_step_stability.hpp"
 
 namespace dstmd {
-
 
 NeighbourSearch::WrapResult wrap_into_primary_cell(Particles& p, const LeesEdwardsBox& box,
                                                    double offset, std::int64_t step) {
