@@ -33,7 +33,7 @@
 //           inertia (u8: 0 disc, 1 sphere), dt skin (f64), rebuild_every_step (u8),
 //           sort_every (i32), viscous_damping (f64), kernel as configured and kernel
 //           resolved by the writer (u8 each: 0 automatic, 1 reference, 2 sse2, 3 avx2,
-//           4 avx512)
+//           4 avx512); from version 2: near_skin (f64), near_min_lifetime (i64)
 //     PART  u64 n; id[n] (i64), type[n] (i32), radius mass x y vx vy omega fx fy torque
 //           (each f64[n])
 //     LIST  u64 pairs; i[pairs] j[pairs] (i32), shift[pairs] (u8), history_x history_y
@@ -178,6 +178,8 @@ std::vector<std::uint8_t> encode(const Simulation& sim, const std::string& profi
   w.f64(es.viscous_damping);
   w.u8(kernel_code(es.kernel));
   w.u8(kernel_code(resolve_isa(es.kernel)));
+  w.f64(es.neighbours.near_skin);
+  w.i64(es.neighbours.near_min_lifetime);
   w.end_section();
 
   const Particles& p = s.particles;
@@ -355,9 +357,10 @@ CheckpointContent decode(const std::string& file, const std::vector<std::uint8_t
                 " bytes, shorter than the header");
   Reader header(file, bytes.data() + sizeof kMagic, kHeaderBytes - sizeof kMagic);
   const std::uint32_t version = header.u32();
-  if (version != kCheckpointVersion)
+  if (version < kOldestCheckpointVersion || version > kCheckpointVersion)
     throw error("checkpoint format version " + std::to_string(version) +
-                " is not supported (this build reads version " +
+                " is not supported (this build reads versions " +
+                std::to_string(kOldestCheckpointVersion) + " to " +
                 std::to_string(kCheckpointVersion) + ")");
   const std::uint64_t declared = header.u64();
   if (declared != bytes.size())
@@ -416,6 +419,14 @@ CheckpointContent decode(const std::string& file, const std::vector<std::uint8_t
     es.kernel = kernel_from_code(r, r.u8());
     out.kernel_used = kernel_from_code(r, r.u8());
     if (out.kernel_used == KernelIsa::automatic) r.fail("the resolved kernel is 'automatic'");
+    if (version >= 2) {
+      NeighbourSettings& nb = es.neighbours;
+      nb.near_skin = r.f64_at_least(0.0, false, "near_skin");
+      nb.near_min_lifetime = r.i64();
+      if (nb.near_min_lifetime < 0)
+        r.fail("near_min_lifetime is " + std::to_string(nb.near_min_lifetime) +
+               ", expected >= 0");
+    }
   }
   r.end_section(end, "ENGN");
 

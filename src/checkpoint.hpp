@@ -14,7 +14,12 @@
 
 namespace dstmd {
 
-inline constexpr std::uint32_t kCheckpointVersion = 1;
+/// Version 2 added the near list's settings (near_skin, near_min_lifetime) to ENGN: a run
+/// resumed from version 1 used the defaults instead of its profile's. Version 1 files are
+/// still read, with those two at their defaults (which list the kernels run on changes no
+/// result, only the speed).
+inline constexpr std::uint32_t kCheckpointVersion = 2;
+inline constexpr std::uint32_t kOldestCheckpointVersion = 1;
 
 struct CheckpointContent {
   std::string profile_text;

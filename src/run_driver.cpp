@@ -348,6 +348,9 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
       check_cut(p, "output.observables.file", p.observables->file, obs_cut,
                 last_multiple(first_step, ckpt_step, p.observables->every), ckpt_step);
     }
+    // The profile is the checkpoint's (checked above); a version 1 checkpoint lacks its
+    // near_skin (the near list changes no result, only the speed).
+    content.settings.neighbours.near_skin = p.near_skin;
     sim.emplace(restore_simulation(std::move(content)));
     description = fmt::format("checkpoint {} at step {}", ckpt, ckpt_step);
   } else {

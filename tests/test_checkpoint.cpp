@@ -44,7 +44,7 @@ const Packing& base_packing() {
 /// 400 disks under shear at 1e-3 with random velocities of up to 0.25 on top of the affine
 /// profile, so that particles cross the y boundary and the list is rebuilt (and re-sorted,
 /// sort_every = 3) many times within the run.
-Simulation make_scene() {
+Simulation make_scene(const NeighbourSettings* neighbours = nullptr) {
   const Packing& pk = base_packing();
   Particles p = pk.particles;
   std::mt19937_64 rng(2024);
@@ -57,6 +57,7 @@ Simulation make_scene() {
   EngineSettings es;
   es.neighbours.sort_every = 3;
   es.neighbours.skin = 0.2;
+  if (neighbours) es.neighbours = *neighbours;
   return Simulation(std::move(p), LeesEdwardsBox(pk.lx, pk.ly, kRate, 0.05), es);
 }
 
@@ -237,7 +238,12 @@ TEST(Checkpoint, ResumeAfterShearRateChangeAndWithDrag) {
 TEST(Checkpoint, ContentRoundTrip) {
   const std::string dir = test::make_temp_dir("ckpt-content");
   const std::string path = dir + "/state.ckpt";
-  Simulation sim = make_scene();
+  NeighbourSettings nb;  // none at its default, so that a field read as the default fails
+  nb.skin = 0.2;
+  nb.sort_every = 3;
+  nb.near_skin = 0.04;
+  nb.near_min_lifetime = 17;
+  Simulation sim = make_scene(&nb);
   sim.run(50);
   std::string profile = "# profile\n[system]\nn = 400\nname = \"caf\xC3\xA9\"\n";
   profile.push_back('\0');  // arbitrary bytes survive
@@ -265,6 +271,8 @@ TEST(Checkpoint, ContentRoundTrip) {
   EXPECT_EQ(e.neighbours.skin, f.neighbours.skin);
   EXPECT_EQ(e.neighbours.rebuild_every_step, f.neighbours.rebuild_every_step);
   EXPECT_EQ(e.neighbours.sort_every, f.neighbours.sort_every);
+  EXPECT_EQ(e.neighbours.near_skin, f.neighbours.near_skin);
+  EXPECT_EQ(e.neighbours.near_min_lifetime, f.neighbours.near_min_lifetime);
   EXPECT_EQ(e.viscous_damping, f.viscous_damping);
   EXPECT_EQ(e.kernel, f.kernel);
   EXPECT_EQ(c.kernel_used, resolve_isa(f.kernel));
@@ -408,8 +416,56 @@ TEST_F(CorruptCheckpoint, FutureVersion) {
   for (int k = 0; k < 4; ++k) b[8 + k] = static_cast<char>((future >> (8 * k)) & 0xFF);
   write_bytes(bad_, b);
   expect_refused("version " + std::to_string(future) +
-                 " is not supported (this build reads version " +
+                 " is not supported (this build reads versions 1 to " +
                  std::to_string(kCheckpointVersion) + ")");
+  const std::uint32_t none = 0;
+  for (int k = 0; k < 4; ++k) b[8 + k] = static_cast<char>((none >> (8 * k)) & 0xFF);
+  write_bytes(bad_, b);
+  expect_refused("version 0 is not supported");
+}
+
+TEST_F(CorruptCheckpoint, Version1FilesAreStillRead) {
+  // A version 1 file is a version 2 file without the near list's settings at the end of
+  // ENGN. It reads as the same state with those settings at their defaults, and continues
+  // bitwise the same trajectory (which list the kernels run on changes no result).
+  ASSERT_EQ(kCheckpointVersion, 2u);
+  NeighbourSettings nb;
+  nb.skin = 0.2;
+  nb.sort_every = 3;
+  nb.near_skin = 0.0;  // no near list
+  nb.near_min_lifetime = 5;
+  Simulation sim = make_scene(&nb);
+  sim.run(30);
+  write_checkpoint(good_, sim, "[run]\nsteps = 30\n");
+  std::vector<char> b = file_bytes(good_);
+  const std::string all(b.begin(), b.end());
+  const std::size_t at = all.find("ENGN", 20);
+  ASSERT_NE(at, std::string::npos);
+  std::uint64_t len = 0;
+  std::memcpy(&len, b.data() + at + 4, sizeof len);
+  const std::size_t end = at + 12 + len, drop = 8 + 8;
+  b.erase(b.begin() + static_cast<std::ptrdiff_t>(end - drop),
+          b.begin() + static_cast<std::ptrdiff_t>(end));
+  put(b, at + 4, static_cast<std::uint64_t>(len - drop));
+  put(b, 8, std::uint32_t{1});
+  put(b, 12, static_cast<std::uint64_t>(b.size()));
+  fix_checksum(b);
+  write_bytes(bad_, b);
+  CheckpointContent v1 = read_checkpoint(bad_);
+  const NeighbourSettings defaults;
+  EXPECT_EQ(v1.settings.neighbours.near_skin, defaults.near_skin);
+  EXPECT_EQ(v1.settings.neighbours.near_min_lifetime, defaults.near_min_lifetime);
+  const CheckpointContent v2 = read_checkpoint(good_);
+  EXPECT_EQ(v2.settings.neighbours.near_skin, 0.0);
+  EXPECT_EQ(v2.settings.neighbours.near_min_lifetime, 5);
+  Simulation from_v1 = restore_simulation(std::move(v1));
+  Simulation from_v2 = restore_simulation(read_checkpoint(good_));
+  expect_bitwise_equal(from_v1, from_v2);
+  from_v1.run(200);
+  from_v2.run(200);
+  EXPECT_GT(from_v1.near_list().prunes(), 0);  // the default near list
+  EXPECT_EQ(from_v2.near_list().prunes(), 0);
+  expect_bitwise_equal(from_v1, from_v2);
 }
 
 TEST_F(CorruptCheckpoint, AbsurdCountsAreRefusedBeforeAllocating) {
@@ -442,6 +498,7 @@ TEST_F(CorruptCheckpoint, ValuesNoInputCouldGiveAreRefused) {
   for (const Case& c : {Case{"box length Lx", box, 0.0}, Case{"box length Ly", box + 8, nan},
                         Case{"shear rate", box + 16, std::numeric_limits<double>::infinity()},
                         Case{"kn", engine, -1.0}, Case{"mu", engine + 32, nan},
+                        Case{"near_skin", engine + 74, -0.5},
                         Case{"a radius", part + 8 + 12 * n, 0.0},
                         Case{"a mass", part + 8 + 20 * n + 8, nan},
                         Case{"a particle coordinate", part + 8 + 28 * n + 16, nan},
@@ -485,6 +542,13 @@ TEST_F(CorruptCheckpoint, ValuesNoInputCouldGiveAreRefused) {
     fix_checksum(b);
     write_bytes(bad_, b);
     expect_refused("particle id " + std::to_string(first) + " appears twice");
+  }
+  {
+    std::vector<char> b = bytes_;
+    put(b, engine + 82, std::int64_t{-3});
+    fix_checksum(b);
+    write_bytes(bad_, b);
+    expect_refused("near_min_lifetime is -3, expected >= 0");
   }
   for (std::size_t at : {box + 40, step}) {
     std::vector<char> b = bytes_;

@@ -433,6 +433,35 @@ TEST(Cli, VersionAndProfileShow) {
   fs::remove_all(dir);
 }
 
+// A resumed run keeps the profile's neighbour.near_skin (checkpoint version 2; version 1
+// did not store it, and a resume ran with the default near list).
+TEST(Cli, ResumeKeepsTheProfilesNearSkin) {
+  const std::string dir = test::make_temp_dir("cli-resume-near");
+  write_file(dir + "/p.toml", R"([system]
+lammps_data = "start.data"
+[shear]
+rate = 1e-4
+[neighbour]
+near_skin = 0
+[run]
+steps = 600
+[output.checkpoint]
+file = "ckpt.bin"
+every = 300
+)");
+  fs::copy_file(reference_dir() + "/start.data", dir + "/start.data");
+  ASSERT_EQ(run_dstmd(dir, "run p.toml --set run.steps=300").exit_code, 0);
+  const Result r = run_dstmd(dir, "run p.toml --resume");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find(" 0 near-list prunes"), std::string::npos) << r.out;
+  // The same run with the default inner skin does prune: the check above can fail.
+  const Result d = run_dstmd(dir, "run p.toml --set neighbour.near_skin=0.05 --set "
+                                  "output.checkpoint.file=\"other.bin\"");
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  EXPECT_EQ(d.out.find(" 0 near-list prunes"), std::string::npos) << d.out;
+  fs::remove_all(dir);
+}
+
 // --resume through the command line: 2N steps in one go against N steps, then N more from
 // the checkpoint; and a resume from an older checkpoint whose dump and observables already
 // run past it (an interrupted run). Outputs must agree byte for byte.
