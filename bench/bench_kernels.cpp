@@ -6,7 +6,8 @@
 //                            migration, incident lists)
 //   HistoryMigration         TangentialHistoryMap alone: clear_and_reserve, insert every
 //                            stored history, find for every pair
-//   ReducePairForces         reduce_pair_forces over all particles
+//   ReducePairForces         reduce_pair_forces over all particles (order:0 index order,
+//                            order:1 the streamed step's order by incident count)
 //   HalfKick, Drift          the velocity-Verlet pieces over all particles
 //   KickDrift                the fused first pass the step runs (kick, drift, skin measure)
 // Every benchmark reports its scene as counters N, phi, rate and threads; times per item
@@ -25,6 +26,7 @@
 #include "neighbour_search.hpp"
 #include "pair_force_reduction.hpp"
 #include "shift_table.hpp"
+#include "stream_schedule.hpp"
 #include "tangential_history_map.hpp"
 #include "velocity_verlet.hpp"
 
@@ -198,14 +200,17 @@ void BM_HistoryMigration(benchmark::State& state) {
   state.counters["ns_per_pair"] = ns_per(state, static_cast<double>(n));
 }
 
-// (d) Per-particle sums of the force records in partner-id order.
+// (d) Per-particle sums of the force records in partner-id order; order:1 processes each
+// block of 64 particles in the streamed step's order (by incident count), order:0 by index.
 void BM_ReducePairForces(benchmark::State& state) {
   const Scene& s = scene();
   VerletList list = s.list;
   select_contact_kernel(KernelIsa::reference, true, Recording::none)(
       s.view(), list.view(), 0, list.size(), s.shifts, s.settings.law, s.settings.dt, nullptr);
   Particles p = s.particles;
-  const PairRecordView records = list.record_view();
+  PairRecordView records = list.record_view();
+  const std::vector<std::uint32_t> order = reduction_order(list.incident_start.data(), p.size());
+  if (state.range(0) != 0) records.order = order.data();
   for (auto _ : state) {
     reduce_pair_forces(records, p.radius.data(), p.fx.data(), p.fy.data(), p.torque.data(), 0,
                        p.size());
@@ -261,7 +266,7 @@ void BM_KickDrift(benchmark::State& state) {
 
 BENCHMARK(BM_NeighbourRebuild)->ArgName("sort")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_HistoryMigration)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_ReducePairForces)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ReducePairForces)->ArgName("order")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_HalfKick)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Drift)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_KickDrift)->Unit(benchmark::kMicrosecond);

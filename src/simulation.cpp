@@ -317,6 +317,7 @@ void Simulation::streamed_step(bool open_next, BlockRecorder* recorder) {
   const std::size_t chunks = s.chunks();
 
   ParticlePassArgs args = particle_pass_args(p, list, kinematic_rows_.data(), settings_);
+  args.records.order = s.reduction_order.data();
   args.reduce = true;
   args.kick_after_reduce = true;
   args.open = open_next;

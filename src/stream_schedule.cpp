@@ -134,7 +134,31 @@ StreamSchedule make_stream_schedule(const VerletList& list, std::size_t n, int t
     }
   }
   while (t < t_count) s.deferred_begin[++t] = s.deferred.size();
+  s.reduction_order = reduction_order(list.incident_start.data(), n);
   return s;
+}
+
+std::vector<std::uint32_t> reduction_order(const std::uint32_t* incident_start, std::size_t n) {
+  // A stable counting sort of each whole block by incident count (counts of 15 and more
+  // share the last bucket); the particles after the last whole block keep index order.
+  constexpr std::uint32_t kBuckets = 16;
+  std::vector<std::uint32_t> order(n);
+  const std::int64_t blocks = static_cast<std::int64_t>(n / kReductionBlock);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t b = 0; b < blocks; ++b) {
+    const std::size_t first = static_cast<std::size_t>(b) * kReductionBlock;
+    auto bucket = [&](std::size_t a) {
+      return std::min(incident_start[a + 1] - incident_start[a], kBuckets - 1);
+    };
+    std::uint32_t slot[kBuckets + 1] = {};
+    for (std::size_t a = first; a < first + kReductionBlock; ++a) ++slot[bucket(a) + 1];
+    for (std::uint32_t k = 0; k < kBuckets; ++k) slot[k + 1] += slot[k];
+    for (std::size_t a = first; a < first + kReductionBlock; ++a)
+      order[first + slot[bucket(a)]++] = static_cast<std::uint32_t>(a);
+  }
+  for (std::size_t a = static_cast<std::size_t>(blocks) * kReductionBlock; a < n; ++a)
+    order[a] = static_cast<std::uint32_t>(a);
+  return order;
 }
 
 }  // namespace dstmd

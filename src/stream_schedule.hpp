@@ -22,6 +22,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "pair_force_reduction.hpp"
 #include "verlet_list.hpp"
 
 namespace dstmd {
@@ -48,6 +49,9 @@ struct StreamSchedule {
   /// threads' deferred particles, shared out evenly in order (not by owner).
   std::vector<ParticleRun> deferred;
   std::vector<std::size_t> deferred_begin;
+  /// The order in which the reduction sums the particles of each whole block of
+  /// kReductionBlock (PairRecordView::order): reduction_order() of the list.
+  std::vector<std::uint32_t> reduction_order;
 
   std::size_t chunks() const { return pair_begin.empty() ? 0 : pair_begin.size() - 1; }
   std::size_t deferred_particles() const;
@@ -62,6 +66,14 @@ struct StreamSchedule {
 StreamSchedule make_stream_schedule(const VerletList& list, std::size_t n, int threads,
                                     std::size_t chunk, std::size_t batch,
                                     const std::vector<std::size_t>& split = {});
+
+/// For each whole block of kReductionBlock particles, its particle indices ordered by
+/// incident count (stable); the particles after the last whole block in index order.
+/// Summing a block in this order gives every particle the same sums as index order, but
+/// the reduction's inner loop then runs the same number of times for many particles in a
+/// row, and its exit is predicted: the reduction took about a third less time on the
+/// sheared N = 16384 state (bench/RESULTS.md section 12).
+std::vector<std::uint32_t> reduction_order(const std::uint32_t* incident_start, std::size_t n);
 
 /// The even split of `chunks` over `threads` (threads + 1 entries).
 std::vector<std::size_t> even_split(std::size_t chunks, int threads);

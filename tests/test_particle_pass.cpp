@@ -9,6 +9,7 @@
 
 #include "particle_pass.hpp"
 #include "simulation.hpp"
+#include "stream_schedule.hpp"
 #include "test_support.hpp"
 
 namespace dstmd {
@@ -154,6 +155,37 @@ TEST(ParticlePass, TheFusedLoopOfAStreamedStepComputesTheSeparatePassesBitwise) 
       EXPECT_EQ(fused.maxima.near.second, apart.maxima.near.second) << isa_name(isa);
       EXPECT_EQ(fused.maxima.near.first > 0.0, near);
     }
+  }
+}
+
+// The reduction in the schedule's order (whole blocks by incident count) gives every
+// particle bitwise the sums of index order, for ranges that start and end inside blocks,
+// on block boundaries, and within one block.
+TEST(ParticlePass, ReductionInIncidentCountOrderIsBitwiseTheIndexOrder) {
+  static const test::Scene scene = test::relaxed_scene(24, 20, 1.15, 1e-3, 1e-3, 11);
+  Simulation sim(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, 1e-3, 0.05),
+                 EngineSettings{});
+  sim.run(30);
+  const Particles& p = sim.particles();
+  const VerletList& list = sim.verlet_list();
+  const std::size_t n = p.size();
+  const std::vector<std::uint32_t> order = reduction_order(list.incident_start.data(), n);
+  ASSERT_GT(n, 4 * kReductionBlock);
+  PairRecordView plain = list.record_view(), ordered = plain;
+  ordered.order = order.data();
+  struct Range {
+    std::size_t begin, end;
+  };
+  for (const Range r : {Range{0, n}, Range{5, n - 3}, Range{kReductionBlock, 3 * kReductionBlock},
+                        Range{kReductionBlock + 1, kReductionBlock + 9}, Range{0, 100}}) {
+    std::vector<double> f1(3 * n, 7.0), f2(3 * n, 7.0);  // untouched outside the range
+    reduce_pair_forces(plain, p.radius.data(), f1.data(), f1.data() + n, f1.data() + 2 * n,
+                       r.begin, r.end);
+    reduce_pair_forces(ordered, p.radius.data(), f2.data(), f2.data() + n, f2.data() + 2 * n,
+                       r.begin, r.end);
+    EXPECT_EQ(std::memcmp(f1.data(), f2.data(), f1.size() * sizeof(double)), 0)
+        << "range " << r.begin << ".." << r.end;
+    EXPECT_NE(f1[r.begin], 7.0);
   }
 }
 

@@ -207,6 +207,34 @@ TEST(StreamSchedule, AnUnsortedListIsStillScheduledCorrectly) {
   }
 }
 
+// The reduction's processing order (PairRecordView::order): within every whole block of
+// kReductionBlock particles, a permutation of the block by incident count, equal counts in
+// index order; the particles after the last whole block in index order.
+TEST(StreamSchedule, ReductionOrderSortsEachWholeBlockByIncidentCount) {
+  const Built b = built_list(true);
+  const std::size_t n = b.particles.size();
+  const std::uint32_t* start = b.list.incident_start.data();
+  for (std::size_t m : {n, n - 37, std::size_t{63}, std::size_t{0}}) {  // tails of any length
+    const std::vector<std::uint32_t> order = reduction_order(start, m);
+    ASSERT_EQ(order.size(), m);
+    const std::size_t whole = m / kReductionBlock * kReductionBlock;
+    std::size_t moved = 0;
+    for (std::size_t first = 0; first < whole; first += kReductionBlock) {
+      std::vector<std::uint32_t> expected(kReductionBlock);
+      std::iota(expected.begin(), expected.end(), static_cast<std::uint32_t>(first));
+      std::stable_sort(expected.begin(), expected.end(), [&](std::uint32_t u, std::uint32_t v) {
+        return std::min(start[u + 1] - start[u], 15u) < std::min(start[v + 1] - start[v], 15u);
+      });
+      for (std::size_t k = 0; k < kReductionBlock; ++k) {
+        ASSERT_EQ(order[first + k], expected[k]) << "block at " << first << ", slot " << k;
+        moved += order[first + k] != first + k;
+      }
+    }
+    for (std::size_t a = whole; a < m; ++a) EXPECT_EQ(order[a], a);
+    if (whole > 0) EXPECT_GT(moved, whole / 2);  // the order is not the index order
+  }
+}
+
 TEST(StreamSchedule, RejectsAListWithoutOwnerIndex) {
   Built b = built_list(true);
   b.list.owner_start.clear();
