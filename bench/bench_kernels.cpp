@@ -264,7 +264,7 @@ void BM_KickDrift(benchmark::State& state) {
   state.counters["ns_per_particle"] = ns_per(state, static_cast<double>(kN));
 }
 
-BENCHMARK(BM_NeighbourRebuild)->ArgName("sort")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_NeighbourRebuild)->ArgName("sort")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_HistoryMigration)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ReducePairForces)->ArgName("order")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_HalfKick)->Unit(benchmark::kMicrosecond);

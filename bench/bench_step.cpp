@@ -1,5 +1,7 @@
 // Full time steps, paper parameters, phi = 0.81, rate 1e-5, dt 0.05, hooks off.
-// Counter ns_per_particle_step is wall time per particle per step. One iteration is
+// Counter ns_per_particle_step is wall time per particle per step (UseRealTime: without it
+// Google Benchmark divides by the main thread's CPU time, within about 1 % of wall time
+// here with OpenMP's spinning threads, but not what the counter claims). One iteration is
 // Simulation::run(kStepsPerIteration), the way the driver runs plain steps (each step's
 // kernel, reduction and kicks streamed in one pass); BM_SingleStep times step() alone.
 // BM_SampledRun is the driver's sampling: run(every, hook) with the global observables
@@ -84,13 +86,15 @@ BENCHMARK(BM_Step)
     ->Args({1048576, 1})
     ->Args({1048576, 2})
     ->Unit(benchmark::kMillisecond)
-    ->MinTime(2.0);
+    ->MinTime(2.0)
+    ->UseRealTime();
 BENCHMARK(BM_StepWholeList)
     ->ArgNames({"N", "threads"})
     ->Args({16384, 2})
     ->Args({1048576, 2})
     ->Unit(benchmark::kMillisecond)
-    ->MinTime(2.0);
+    ->MinTime(2.0)
+    ->UseRealTime();
 
 BENCHMARK(BM_SampledRun)
     ->ArgNames({"every", "threads"})
@@ -99,13 +103,15 @@ BENCHMARK(BM_SampledRun)
     ->Args({100, 2})
     ->Args({100, 1})
     ->Unit(benchmark::kMillisecond)
-    ->MinTime(2.0);
+    ->MinTime(2.0)
+    ->UseRealTime();
 BENCHMARK(BM_SingleStep)
     ->ArgNames({"N", "threads"})
     ->Args({16384, 1})
     ->Args({16384, 2})
     ->Unit(benchmark::kMillisecond)
-    ->MinTime(2.0);
+    ->MinTime(2.0)
+    ->UseRealTime();
 
 }  // namespace
 

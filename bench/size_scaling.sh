@@ -31,8 +31,8 @@ for r in $(seq "$ROUNDS"); do
   # Google Benchmark's context lines go to stderr; shown only if the run fails.
   out=$("$BENCH" --benchmark_filter="^BM_Step/N:(16384|1048576)/threads:$THREADS/" 2> "$LOG") ||
     { cat "$LOG" >&2; echo "bench_step failed" >&2; exit 1; }
-  s=$(ns_of "$out" "BM_Step/N:16384/threads:$THREADS/min_time:2.000")
-  l=$(ns_of "$out" "BM_Step/N:1048576/threads:$THREADS/min_time:2.000")
+  s=$(ns_of "$out" "BM_Step/N:16384/threads:$THREADS/min_time:2.000/real_time")
+  l=$(ns_of "$out" "BM_Step/N:1048576/threads:$THREADS/min_time:2.000/real_time")
   [ -n "$s" ] && [ -n "$l" ] || { echo "could not read ns_per_particle_step from bench_step:" >&2; printf '%s\n' "$out" >&2; exit 1; }
   ratio=$(awk -v a="$l" -v b="$s" 'BEGIN { printf "%.3f", a / b }')
   echo "round $r: N = 16384 $s, N = 1048576 $l ns/particle-step, ratio $ratio"
