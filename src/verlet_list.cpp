@@ -25,9 +25,10 @@ void VerletList::resize(std::size_t n) {
   std::int32_t* pi = i.data();
   std::int32_t* pj = j.data();
   std::uint8_t* pk = shift.data();
-  double* zeroed[] = {history_x.data(), history_y.data(),      force_x.data(),
-                      force_y.data(),   torque_unit.data(),    effective_mass.data(),
-                      radius_i.data(),  radius_j.data()};
+  // The pair constants are only sized: every caller sets them next, for the padding too
+  // (update_pair_constants).
+  double* zeroed[] = {history_x.data(), history_y.data(), force_x.data(), force_y.data(),
+                      torque_unit.data()};
   const std::int64_t end = static_cast<std::int64_t>(np);
 #pragma omp parallel for schedule(static)
   for (std::int64_t c = 0; c < end; ++c) {

@@ -38,7 +38,8 @@ struct VerletList {
   std::vector<std::uint32_t> owner_start;
 
   std::size_t size() const { return n_; }
-  /// Resize the pair arrays to n pairs (padded); history and records zeroed.
+  /// Resize the pair arrays to n pairs (padded); pairs, history and records zeroed; the
+  /// pair constants sized but left for update_pair_constants() to set.
   void resize(std::size_t n);
   /// Set the pair count to n without touching the arrays: for a caller that sizes and fills
   /// every array itself (NearList::prune).

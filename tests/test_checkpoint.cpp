@@ -437,10 +437,9 @@ TEST_F(CorruptCheckpoint, Version1FilesAreStillRead) {
   Simulation sim = make_scene(&nb);
   sim.run(30);
   write_checkpoint(good_, sim, "[run]\nsteps = 30\n");
-  std::vector<char> b = file_bytes(good_);
-  const std::string all(b.begin(), b.end());
-  const std::size_t at = all.find("ENGN", 20);
-  ASSERT_NE(at, std::string::npos);
+  bytes_ = file_bytes(good_);
+  std::vector<char> b = bytes_;
+  const std::size_t at = payload_of("ENGN") - 12;  // the section's tag
   std::uint64_t len = 0;
   std::memcpy(&len, b.data() + at + 4, sizeof len);
   const std::size_t end = at + 12 + len, drop = 8 + 8;
