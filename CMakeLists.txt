@@ -4,13 +4,15 @@ project(dstmd VERSION 0.1.0 LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+if(PROJECT_IS_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(DSTMD_BUILD_TESTS "Build the GoogleTest suite" ON)
-option(DSTMD_BUILD_BENCH "Build the Google Benchmark targets" ON)
-option(DSTMD_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
+# Tests and benchmarks only when dstmd is the project being built, not a subproject.
+option(DSTMD_BUILD_TESTS "Build the GoogleTest suite" ${PROJECT_IS_TOP_LEVEL})
+option(DSTMD_BUILD_BENCH "Build the Google Benchmark targets" ${PROJECT_IS_TOP_LEVEL})
+option(DSTMD_BUILD_CLI "Build the dstmd command-line tool" ON)
+option(DSTMD_NATIVE "Compile dstmd for the build machine's CPU (-march=native)" OFF)
 option(DSTMD_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; sanitizers everywhere)" OFF)
 if(DSTMD_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
@@ -23,53 +25,76 @@ if(DSTMD_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+include(GNUInstallDirs)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 # Debian's xsimd CMake target drags in an xtl link dependency that is not needed: use the
 # header-only include directory.
 find_path(DSTMD_XSIMD_INCLUDE xsimd/xsimd.hpp REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(toml11 REQUIRED)
-find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 
-# The library: everything in src/ except the command-line entry point.
-file(GLOB DSTMD_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-list(FILTER DSTMD_LIB_SOURCES EXCLUDE REGEX ".*/src/main\\.cpp$")
-# Kernels: one translation unit per instruction set, each with its own flags; the choice
-# is made at run time (kernels/contact_kernel_dispatch.cpp).
-set(DSTMD_KERNEL_SOURCES
-  kernels/contact_kernel_dispatch.cpp
-  kernels/contact_observables.cpp
-  kernels/contact_kernel_reference.cpp
-  kernels/contact_kernel_sse2.cpp
-  kernels/contact_kernel_avx2.cpp
-  kernels/contact_kernel_avx512.cpp
-  kernels/particle_pass_baseline.cpp
-  kernels/particle_pass_avx2.cpp
-  kernels/particle_pass_avx512.cpp)
-set_source_files_properties(kernels/contact_kernel_avx2.cpp kernels/particle_pass_avx2.cpp
-  PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
-set_source_files_properties(kernels/contact_kernel_avx512.cpp kernels/particle_pass_avx512.cpp
-  PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-mavx512bw;-mavx2;-mfma")
-add_library(dstmd_lib STATIC ${DSTMD_LIB_SOURCES} ${DSTMD_KERNEL_SOURCES})
-set_target_properties(dstmd_lib PROPERTIES OUTPUT_NAME dstmd POSITION_INDEPENDENT_CODE ON)
-target_include_directories(dstmd_lib PUBLIC
-  ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
-target_include_directories(dstmd_lib SYSTEM PUBLIC ${DSTMD_XSIMD_INCLUDE})
-target_link_libraries(dstmd_lib PUBLIC OpenMP::OpenMP_CXX Eigen3::Eigen toml11::toml11
-  fmt::fmt)
-target_compile_options(dstmd_lib PRIVATE -Wall -Wextra)
-# Contact arithmetic must stay IEEE (no -ffast-math, no FMA contraction) to match LAMMPS.
-target_compile_options(dstmd_lib PUBLIC -ffp-contract=off)
+# Flags of dstmd's own code (library, CLI, tests, benchmarks), never of a consumer's: the
+# contact arithmetic stays IEEE (no FMA contraction) so that it matches LAMMPS and every
+# ISA's per-particle passes compute bitwise the same numbers.
+add_library(dstmd_build_flags INTERFACE)
+target_compile_options(dstmd_build_flags INTERFACE -ffp-contract=off -Wall -Wextra)
 if(DSTMD_NATIVE)
-  target_compile_options(dstmd_lib PUBLIC -march=native)
+  target_compile_options(dstmd_build_flags INTERFACE -march=native)
 endif()
 
-add_executable(dstmd src/main.cpp)
-target_link_libraries(dstmd PRIVATE dstmd_lib CLI11::CLI11)
-target_compile_options(dstmd PRIVATE -Wall -Wextra)
+# The library, one folder per layer (ARCHITECTURE.md): src/<layer>/*.cpp implements
+# include/dstmd/<layer>/*.hpp; kernels/<group>/ holds the hot loops, one translation unit
+# per instruction set, each with its own flags (the choice is made at run time in
+# kernels/dispatch.cpp).
+set(DSTMD_LAYERS core neighbour engine io analysis app)
+set(DSTMD_LIB_SOURCES)
+foreach(layer ${DSTMD_LAYERS})
+  file(GLOB layer_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${layer}/*.cpp)
+  list(APPEND DSTMD_LIB_SOURCES ${layer_sources})
+endforeach()
+file(GLOB_RECURSE DSTMD_KERNEL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/kernels/*.cpp)
+set(DSTMD_AVX2_FLAGS "-mavx2;-mfma")
+set(DSTMD_AVX512_FLAGS "-mavx512f;-mavx512dq;-mavx512vl;-mavx512bw;-mavx2;-mfma")
+# Baseline objects first: where several objects hold one inline function, the linker keeps
+# the first, which must not be a wide-ISA copy (tests/kernels/check_isa_confinement.sh).
+set(DSTMD_WIDE_SOURCES ${DSTMD_KERNEL_SOURCES})
+list(FILTER DSTMD_KERNEL_SOURCES EXCLUDE REGEX "_avx(2|512)\\.cpp$")
+list(FILTER DSTMD_WIDE_SOURCES INCLUDE REGEX "_avx(2|512)\\.cpp$")
+foreach(src ${DSTMD_WIDE_SOURCES})
+  if(src MATCHES "_avx512\\.cpp$")
+    set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "${DSTMD_AVX512_FLAGS}")
+  else()
+    set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "${DSTMD_AVX2_FLAGS}")
+  endif()
+endforeach()
+
+add_library(dstmd_lib STATIC ${DSTMD_KERNEL_SOURCES} ${DSTMD_LIB_SOURCES} ${DSTMD_WIDE_SOURCES})
+add_library(dstmd::dstmd ALIAS dstmd_lib)
+set_target_properties(dstmd_lib PROPERTIES OUTPUT_NAME dstmd EXPORT_NAME dstmd
+                                           POSITION_INDEPENDENT_CODE ON)
+target_compile_features(dstmd_lib PUBLIC cxx_std_17)
+# include/dstmd/kernels is a link to kernels/: every header is <dstmd/...>.
+target_include_directories(dstmd_lib PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(dstmd_lib SYSTEM PUBLIC $<BUILD_INTERFACE:${DSTMD_XSIMD_INCLUDE}>)
+target_link_libraries(dstmd_lib PUBLIC OpenMP::OpenMP_CXX
+                                PRIVATE Eigen3::Eigen toml11::toml11 fmt::fmt
+                                        $<BUILD_INTERFACE:dstmd_build_flags>)
+
+if(DSTMD_BUILD_CLI)
+  find_package(CLI11 REQUIRED)
+  add_executable(dstmd src/cli/main.cpp)
+  target_link_libraries(dstmd PRIVATE dstmd_lib CLI11::CLI11 fmt::fmt dstmd_build_flags)
+endif()
+
+include(cmake/install.cmake)
 
 if(DSTMD_BUILD_TESTS)
+  if(NOT DSTMD_BUILD_CLI)
+    message(FATAL_ERROR "DSTMD_BUILD_TESTS needs DSTMD_BUILD_CLI (the CLI suites run dstmd)")
+  endif()
   enable_testing()
   add_subdirectory(tests)
 endif()

@@ -20,10 +20,10 @@
 #include <string>
 #include <vector>
 
-#include "observables.hpp"
-#include "packing.hpp"
-#include "simulation.hpp"
-#include "time_step_stability.hpp"
+#include <dstmd/analysis/observables.hpp>
+#include <dstmd/app/packing.hpp>
+#include <dstmd/engine/simulation.hpp>
+#include <dstmd/engine/time_step_stability.hpp>
 
 namespace {
 

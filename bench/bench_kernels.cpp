@@ -21,14 +21,14 @@
 #include <vector>
 
 #include "bench_scene.hpp"
-#include "contact_kernel_dispatch.hpp"
-#include "kinematic_rows.hpp"
-#include "neighbour_search.hpp"
-#include "pair_force_reduction.hpp"
-#include "shift_table.hpp"
-#include "stream_schedule.hpp"
-#include "tangential_history_map.hpp"
-#include "velocity_verlet.hpp"
+#include <dstmd/kernels/dispatch.hpp>
+#include <dstmd/kernels/particle/kinematic_rows.hpp>
+#include <dstmd/neighbour/neighbour_search.hpp>
+#include <dstmd/kernels/particle/pair_force_reduction.hpp>
+#include <dstmd/core/shift_table.hpp>
+#include <dstmd/engine/stream_schedule.hpp>
+#include <dstmd/neighbour/tangential_history_map.hpp>
+#include <dstmd/kernels/particle/velocity_verlet.hpp>
 
 namespace {
 

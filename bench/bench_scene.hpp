@@ -6,8 +6,8 @@
 #include <cstddef>
 #include <map>
 
-#include "packing.hpp"
-#include "simulation.hpp"
+#include <dstmd/app/packing.hpp>
+#include <dstmd/engine/simulation.hpp>
 
 namespace dstmd::bench {
 

@@ -12,7 +12,7 @@
 #include <omp.h>
 
 #include "bench_scene.hpp"
-#include "observables.hpp"
+#include <dstmd/analysis/observables.hpp>
 
 namespace {
 

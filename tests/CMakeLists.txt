@@ -1,16 +1,21 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Every tests/test_*.cpp is one test executable; its tests are registered with ctest.
-file(GLOB DSTMD_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+# The suites mirror the layers (tests/<layer>/test_*.cpp, one executable each, its tests
+# registered with ctest); tests/support/ holds what they share.
+file(GLOB DSTMD_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
+list(FILTER DSTMD_TEST_SOURCES EXCLUDE REGEX "/support/")
+add_library(dstmd_test_support STATIC support/test_support.cpp)
+target_link_libraries(dstmd_test_support PUBLIC dstmd_lib GTest::gtest dstmd_build_flags)
+# Suites may include the layers' private headers ("neighbour/small_sort.hpp").
+target_include_directories(dstmd_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                                                     ${PROJECT_SOURCE_DIR}/src)
+target_compile_definitions(dstmd_test_support PUBLIC
+  DSTMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DSTMD_BINARY="$<TARGET_FILE:dstmd>")
 foreach(src ${DSTMD_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src} ${CMAKE_CURRENT_SOURCE_DIR}/test_support.cpp)
-  target_link_libraries(${name} PRIVATE dstmd_lib GTest::gtest GTest::gtest_main)
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_compile_definitions(${name} PRIVATE
-    DSTMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    DSTMD_BINARY="$<TARGET_FILE:dstmd>")
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE dstmd_test_support GTest::gtest_main)
   add_dependencies(${name} dstmd)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 endforeach()
@@ -28,5 +33,17 @@ endforeach()
 # (check_isa_confinement.sh says why); a -march=native build uses them everywhere.
 if(NOT DSTMD_NATIVE AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   add_test(NAME IsaConfinement.OnlyPerIsaKernelsUseVexOrEvex
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_isa_confinement.sh $<TARGET_FILE:dstmd>)
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kernels/check_isa_confinement.sh $<TARGET_FILE:dstmd>)
 endif()
+
+# Includes run down the layers only (tests/layers/check_include_layers.cmake); the fixture
+# tree shows that the check fails on an include that runs the other way.
+add_test(NAME Layers.IncludesRunDownTheLayers
+         COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_include_layers.cmake)
+add_test(NAME Layers.TheCheckRejectsIncludesAgainstTheLayers
+         COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR}/layers/upward_include
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_include_layers.cmake)
+set_tests_properties(Layers.TheCheckRejectsIncludesAgainstTheLayers PROPERTIES
+  PASS_REGULAR_EXPRESSION
+  "core/widget.hpp \\(core\\) includes engine.*kernels/kernel.hpp \\(kernels\\) includes neighbour")

@@ -8,10 +8,10 @@
 #include <stdexcept>
 #include <vector>
 
-#include "checkpoint.hpp"
+#include <dstmd/io/checkpoint.hpp>
 #include "fuzz_support.hpp"
-#include "input_error.hpp"
-#include "time_step_stability.hpp"
+#include <dstmd/core/input_error.hpp>
+#include <dstmd/engine/time_step_stability.hpp>
 
 namespace {
 

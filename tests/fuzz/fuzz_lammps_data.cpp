@@ -6,9 +6,9 @@
 #include <string>
 
 #include "fuzz_support.hpp"
-#include "input_error.hpp"
-#include "profile.hpp"
-#include "run_driver.hpp"
+#include <dstmd/core/input_error.hpp>
+#include <dstmd/app/profile.hpp>
+#include <dstmd/app/run_driver.hpp>
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace dstmd;

@@ -4,8 +4,8 @@
 #include <cstdint>
 
 #include "fuzz_support.hpp"
-#include "input_error.hpp"
-#include "lammps_dump.hpp"
+#include <dstmd/core/input_error.hpp>
+#include <dstmd/io/lammps_dump.hpp>
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace dstmd;

@@ -7,8 +7,8 @@
 #include <string>
 
 #include "fuzz_support.hpp"
-#include "input_error.hpp"
-#include "profile.hpp"
+#include <dstmd/core/input_error.hpp>
+#include <dstmd/app/profile.hpp>
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace dstmd;

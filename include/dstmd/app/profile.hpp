@@ -1,0 +1,112 @@
+// Run profiles: TOML files describing scene, protocol and outputs (profiles/*.toml).
+//
+// Every key is checked: unknown keys, wrong types and out-of-range values raise InputError
+// naming the file, the line and the dotted key. Relative paths are resolved against the
+// directory of the profile file. `--set section.key=value` overrides are applied to the
+// TOML document before validation (value parsed as a TOML value; bare words as strings).
+// Numbers accept integers (kn = 1); integer keys accept floats only when exactly integral
+// (steps = 1e6 is 1000000, steps = 1.5 is an error).
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <dstmd/app/packing.hpp>
+#include <dstmd/core/kernel_isa.hpp>
+#include <dstmd/core/contact_law.hpp>
+#include <dstmd/core/input_error.hpp>
+#include <dstmd/core/particles.hpp>
+
+namespace dstmd {
+
+struct OutputDump {
+  std::string file;               ///< absolute path after resolution
+  std::int64_t every = 0;         ///< > 0
+  std::vector<std::string> columns;
+};
+struct OutputSeries {
+  std::string file;               ///< CSV time series of global observables
+  std::int64_t every = 0;         ///< > 0
+};
+struct OutputCheckpoint {
+  std::string file;
+  std::int64_t every = 0;         ///< > 0; also written at the end of the run
+};
+
+/// Where a key of the final document was given: the profile file and line, or the --set
+/// argument (line 0).
+struct KeyOrigin {
+  std::string file;
+  int line = 0;
+};
+
+struct RunProfile {
+  std::string source;             ///< path of the profile file ("<embedded>" for the default)
+  /// The final document (overrides applied) as canonical TOML: sections and keys in schema
+  /// order, comments dropped, floats in shortest round-trip form, paths as written (relative
+  /// ones stay relative to base_dir). Stored in checkpoints; parse_profile(text, ...,
+  /// base_dir) re-creates this profile.
+  std::string text;
+  std::string base_dir;           ///< absolute directory relative paths were resolved against
+  /// Origin of every key and section given in the document, by dotted name ("contact.kn",
+  /// "output.dump"), for messages about values that are checked later (files, data).
+  std::map<std::string, KeyOrigin> origins;
+
+  // [system]: exactly one of lammps_data / packing.
+  std::optional<std::string> lammps_data;  ///< absolute path
+  std::optional<PackingSpec> packing;
+
+  // [contact]
+  ContactLaw law;                 ///< kt / gamma_t "lammps-default" already resolved
+  // [integrate]
+  double dt = 0.05;               ///< > 0
+  InertiaShape inertia = InertiaShape::disc;
+  KernelIsa kernel = KernelIsa::automatic;  ///< [integrate] kernel
+  // [shear]
+  double rate = 0.0;              ///< true strain rate, any real (0 allowed)
+  // [neighbour]
+  double skin = 0.2;              ///< > 0
+  double near_skin = 0.05;        ///< >= 0 and < skin; 0: no near list (near_list.hpp)
+  int sort_every = 20;            ///< >= 0, rebuilds between particle re-sorts
+  // [run]
+  std::int64_t steps = 0;         ///< >= 0
+  int threads = 0;                ///< 0: OpenMP default
+  // [output.*] (each optional)
+  std::optional<OutputDump> dump;
+  std::optional<OutputSeries> observables;
+  std::optional<OutputCheckpoint> checkpoint;
+  std::optional<std::string> final_data;  ///< [output.data] file: LAMMPS data at the end
+};
+
+/// Parse a profile file; `overrides` are "section.key=value" strings from --set.
+RunProfile load_profile(const std::string& path, const std::vector<std::string>& overrides = {});
+/// Parse profile text (name is used in messages; relative paths resolve against base_dir).
+RunProfile parse_profile(const std::string& text, const std::string& name,
+                         const std::string& base_dir,
+                         const std::vector<std::string>& overrides = {});
+/// The embedded default profile (the README's main command): a generated packing, small
+/// enough to finish in a few minutes on 2 cores. profiles/default.toml is the same text.
+const std::string& embedded_default_profile();
+/// Name used as RunProfile::source for the embedded default.
+inline constexpr const char* kEmbeddedProfileName = "<embedded>";
+
+/// An InputError about `dotted_key` of `profile`, located where the key was given (or at
+/// its section, or the profile file itself when neither was given).
+InputError profile_error(const RunProfile& profile, const std::string& dotted_key,
+                         const std::string& what);
+
+/// The profile with every default filled in and "lammps-default" resolved, paths absolute:
+/// itself a valid profile that runs the same simulation (`dstmd profile show`).
+std::string resolved_profile_toml(const RunProfile& profile);
+
+/// Dotted keys whose values differ between two profile texts (as RunProfile::text), keys in
+/// `ignored` excepted; integers and floats compare by value. Throws InputError naming the
+/// text's name if a text is not valid TOML.
+std::vector<std::string> profile_differences(const std::string& text_a, const std::string& name_a,
+                                             const std::string& text_b, const std::string& name_b,
+                                             const std::vector<std::string>& ignored);
+
+}  // namespace dstmd

@@ -1,0 +1,542 @@
+// The dstmd executable on bad input (tests/data/bad_profiles/): every malformed profile,
+// data file or --set exits with status 2 and a message naming the file, the line and the
+// key, and leaves the run directory exactly as it was. Also: refusing to overwrite, the
+// issue's profile running as written, the embedded default, and --resume end to end.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <dstmd/io/lammps_data.hpp>
+#include <dstmd/io/lammps_dump.hpp>
+#include <dstmd/app/profile.hpp>
+#include "support/test_support.hpp"
+
+namespace dstmd {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void write_file(const std::string& path, const std::string& text) {
+  std::ofstream(path, std::ios::binary) << text;
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+struct Result {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+/// Runs `dstmd <args>` in `cwd`; stdout and stderr are captured outside of it.
+Result run_dstmd(const std::string& cwd, const std::string& args) {
+  const std::string capture = test::make_temp_dir("cli-capture");
+  const std::string cmd = "cd " + shell_quote(cwd) + " && " + shell_quote(DSTMD_BINARY) + " " +
+                          args + " > " + shell_quote(capture + "/out") + " 2> " +
+                          shell_quote(capture + "/err");
+  const int status = std::system(cmd.c_str());
+  Result r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = read_file(capture + "/out");
+  r.err = read_file(capture + "/err");
+  fs::remove_all(capture);
+  return r;
+}
+
+/// Every file under `dir` (relative path -> bytes; directories as "<dir>").
+std::map<std::string, std::string> snapshot(const std::string& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    const std::string rel = fs::relative(e.path(), dir).string();
+    files[rel] = e.is_directory() ? "<dir>" : read_file(e.path().string());
+  }
+  return files;
+}
+
+std::string bad_profiles_dir() { return test::source_dir() + "/tests/data/bad_profiles"; }
+std::string reference_dir() { return test::shared_reference_dir() + "/lammps-paper-params"; }
+
+const std::string kSentinel = "pre-existing output file: must stay byte for byte untouched\n";
+
+struct BadCase {
+  std::string name;
+  std::string profile;                   ///< in bad_profiles/ (copied unless missing)
+  std::vector<std::string> extra_files;  ///< also copied from bad_profiles/
+  std::string extra_args;                ///< shell-quoted already
+  std::vector<std::string> expected;     ///< substrings of stderr
+};
+
+std::ostream& operator<<(std::ostream& os, const BadCase& c) { return os << c.name; }
+
+const std::vector<BadCase>& bad_cases() {
+  static const std::vector<BadCase> cases = {
+      {"UnknownKey",
+       "unknown_key.toml",
+       {},
+       "",
+       {"unknown_key.toml:9:", "'contact.kn_typo'", "unknown key"}},
+      {"UnknownSection",
+       "unknown_section.toml",
+       {},
+       "",
+       {"unknown_section.toml:5:", "'contacts'", "unknown section"}},
+      {"WrongType", "wrong_type.toml", {}, "", {"wrong_type.toml:5:", "'integrate.dt'", "string"}},
+      {"KnNotPositive", "kn_zero.toml", {}, "", {"kn_zero.toml:6:", "'contact.kn'", "> 0"}},
+      {"DtNegative", "dt_negative.toml", {}, "", {"dt_negative.toml:6:", "'integrate.dt'", "> 0"}},
+      {"DampflagTwo",
+       "dampflag_two.toml",
+       {},
+       "",
+       {"dampflag_two.toml:6:", "'contact.dampflag'", "0 or 1"}},
+      {"BadInertia",
+       "bad_inertia.toml",
+       {},
+       "",
+       {"bad_inertia.toml:6:", "'integrate.inertia'", "cylinder"}},
+      {"BadDamping",
+       "bad_damping.toml",
+       {},
+       "",
+       {"bad_damping.toml:5:", "'contact.damping'", "linear"}},
+      {"BadKtString",
+       "bad_kt_string.toml",
+       {},
+       "",
+       {"bad_kt_string.toml:6:", "'contact.kt'", "lammps-default"}},
+      {"PhiOutOfRange",
+       "phi_out_of_range.toml",
+       {},
+       "",
+       {"phi_out_of_range.toml:3:", "'system.phi'", "0.95"}},
+      {"BothDataAndN",
+       "both_data_and_n.toml",
+       {},
+       "",
+       {"both_data_and_n.toml:3:", "'system.lammps_data'", "system.n"}},
+      {"MissingSystem",
+       "missing_system.toml",
+       {},
+       "",
+       {"missing_system.toml", "'system'", "missing section"}},
+      {"MissingDataFile",
+       "missing_data_file.toml",
+       {},
+       "",
+       {"missing_data_file.toml:2:", "'system.lammps_data'", "nowhere.data"}},
+      {"MalformedDataFile",
+       "malformed_data.toml",
+       {"malformed.data"},
+       "",
+       {"malformed_data.toml:2:", "'system.lammps_data'", "malformed.data:14"}},
+      {"TruncatedDataFile",
+       "malformed_data2.toml",
+       {"truncated.data"},
+       "",
+       {"malformed_data2.toml:2:", "'system.lammps_data'", "truncated.data:"}},
+      {"BadDumpColumn",
+       "bad_dump_column.toml",
+       {},
+       "",
+       {"bad_dump_column.toml:8:", "'output.dump.columns'", "velocity"}},
+      {"EveryZero",
+       "every_zero.toml",
+       {},
+       "",
+       {"every_zero.toml:6:", "'output.dump.every'", ">= 1"}},
+      {"MissingEvery",
+       "missing_every.toml",
+       {},
+       "",
+       {"missing_every.toml:4:", "'output.observables.every'", "missing key"}},
+      {"SameOutputTwice",
+       "same_output_twice.toml",
+       {},
+       "",
+       {"same_output_twice.toml:9:", "'output.observables.file'", "output.dump.file"}},
+      {"MissingOutputDirectory",
+       "missing_output_dir.toml",
+       {},
+       "",
+       {"missing_output_dir.toml:5:", "'output.dump.file'", "no_such_dir"}},
+      {"NegativeSteps",
+       "negative_steps.toml",
+       {},
+       "",
+       {"negative_steps.toml:6:", "'run.steps'", ">= 0"}},
+      {"FractionalSteps",
+       "fractional_steps.toml",
+       {},
+       "",
+       {"fractional_steps.toml:5:", "'run.steps'", "1.5"}},
+      {"TomlSyntaxError", "syntax_error.toml", {}, "", {"syntax_error.toml:5:", "syntax"}},
+      {"DuplicateSection",
+       "duplicate_section.toml",
+       {},
+       "",
+       {"duplicate_section.toml:7:", "syntax"}},
+      {"SetWithoutEquals", "good.toml", {}, "--set shear.rate", {"--set", "'shear.rate'", "'='"}},
+      {"SetOneSegment",
+       "good.toml",
+       {},
+       "--set rate=1e-5",
+       {"--set", "'rate'", "section.key=value"}},
+      {"SetBadValue",
+       "good.toml",
+       {},
+       "--set integrate.dt=fast",
+       {"--set integrate.dt=fast", "'integrate.dt'", "\"fast\""}},
+      {"SetUnknownKey",
+       "good.toml",
+       {},
+       "--set contact.kx=1",
+       {"--set contact.kx=1", "'contact.kx'", "unknown key"}},
+      {"SetOutOfRange",
+       "good.toml",
+       {},
+       "--set output.dump.every=-5",
+       {"--set output.dump.every=-5", "'output.dump.every'"}},
+      {"MissingProfile", "nonexistent.toml", {}, "", {"nonexistent.toml", "cannot open"}},
+      // dt at or above the velocity-Verlet limit of one contact (time_step_stability.hpp):
+      // for a generated packing (checked before it is prepared) and for a data file.
+      {"DtAboveStabilityLimit",
+       "good.toml",
+       {},
+       "--set integrate.dt=0.6",
+       {"--set integrate.dt=0.6", "'integrate.dt'", "stability limit", "tangential mode"}},
+      // Without tangential damping the normal mode sets the limit, and the packing
+      // preparation's drag lowers it below the shear run's (0.9207 to 0.7658).
+      {"DtAboveStabilityLimitOfThePackingPreparation",
+       "good.toml",
+       {},
+       "--set contact.dampflag=0 --set integrate.dt=0.8",
+       {"'integrate.dt'", "in the packing preparation", "0.7658"}},
+      {"DtAboveStabilityLimitDataFile",
+       "unstable_dt_data.toml",
+       {"four_disks.data"},
+       "",
+       {"unstable_dt_data.toml:6:", "'integrate.dt'", "stability limit", "0.5046"}},
+  };
+  return cases;
+}
+
+class CliBadInput : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(CliBadInput, ExitsWithAMessageAndTouchesNothing) {
+  const BadCase& c = GetParam();
+  for (const bool overwrite : {true, false}) {
+    SCOPED_TRACE(overwrite ? "with --overwrite" : "without --overwrite");
+    const std::string dir = test::make_temp_dir("cli-bad");
+    if (fs::exists(bad_profiles_dir() + "/" + c.profile))
+      fs::copy_file(bad_profiles_dir() + "/" + c.profile, dir + "/" + c.profile);
+    for (const auto& f : c.extra_files) fs::copy_file(bad_profiles_dir() + "/" + f, dir + "/" + f);
+    // Every bad profile names obs.csv as its observables output.
+    write_file(dir + "/obs.csv", kSentinel);
+    const auto before = snapshot(dir);
+
+    const Result r =
+        run_dstmd(dir, "run " + c.profile + " " + c.extra_args + (overwrite ? " --overwrite" : ""));
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_EQ(r.err.rfind("dstmd: error: ", 0), 0u) << r.err;
+    // With --overwrite the existing output cannot be the reason, so the message must name
+    // the actual problem; without it either message is right.
+    if (overwrite)
+      for (const auto& e : c.expected)
+        EXPECT_NE(r.err.find(e), std::string::npos) << "missing '" << e << "' in: " << r.err;
+    EXPECT_EQ(read_file(dir + "/obs.csv"), kSentinel);
+    EXPECT_EQ(snapshot(dir), before) << "the run directory changed";
+    fs::remove_all(dir);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(BadProfiles, CliBadInput, ::testing::ValuesIn(bad_cases()),
+                         [](const ::testing::TestParamInfo<BadCase>& info) {
+                           return info.param.name;
+                         });
+
+TEST(Cli, AtLeastFourteenBadInputsAreCovered) { EXPECT_GE(bad_cases().size(), 14u); }
+
+// A run that blows up (here: a disk of the data file moving at 1e100) stops at the step
+// that finds it with exit status 1 and says so; what it wrote before stays, and nothing
+// non-finite is written.
+TEST(Cli, BlowUpStopsWithAMessageAndKeepsWhatWasWritten) {
+  const std::string dir = test::make_temp_dir("cli-blow-up");
+  for (const char* f : {"blow_up.toml", "four_disks.data"})
+    fs::copy_file(bad_profiles_dir() + "/" + f, dir + "/" + f);
+  const Result r = run_dstmd(dir, "run blow_up.toml");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("numerical instability at step 1:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("no checkpoint was written"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir + "/checkpoint.bin"));
+  // The header and the row of step 0, all finite.
+  std::istringstream obs(read_file(dir + "/obs.csv"));
+  std::string header, row, extra;
+  ASSERT_TRUE(std::getline(obs, header));
+  ASSERT_TRUE(std::getline(obs, row));
+  EXPECT_FALSE(std::getline(obs, extra)) << "a row after the blow-up: " << extra;
+  EXPECT_EQ(row.rfind("0,", 0), 0u) << row;
+  EXPECT_EQ(row.find("nan"), std::string::npos) << row;
+  EXPECT_EQ(row.find("inf"), std::string::npos) << row;
+  fs::remove_all(dir);
+}
+
+/// A run directory with the issue's profile and the LAMMPS reference start state.
+std::string reference_run_dir(const std::string& tag) {
+  const std::string dir = test::make_temp_dir(tag);
+  fs::copy_file(test::source_dir() + "/profiles/lammps-reference.toml", dir + "/p.toml");
+  fs::copy_file(reference_dir() + "/start.data", dir + "/start.data");
+  return dir;
+}
+
+TEST(Cli, RefusesToOverwriteExistingOutputs) {
+  const std::string dir = reference_run_dir("cli-exists");
+  write_file(dir + "/traj.dump", kSentinel);
+  const auto before = snapshot(dir);
+  const Result r = run_dstmd(dir, "run p.toml");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("p.toml:18:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("'output.dump.file'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("traj.dump"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--overwrite"), std::string::npos) << r.err;
+  EXPECT_EQ(snapshot(dir), before);
+
+  const Result ok = run_dstmd(dir, "run p.toml --overwrite");
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_EQ(read_lammps_dump(dir + "/traj.dump").size(), 5u);
+  fs::remove_all(dir);
+}
+
+// The profile of the issue runs as written and reproduces the LAMMPS reference dump.
+TEST(Cli, IssueProfileRunsAsWritten) {
+  const std::string dir = reference_run_dir("cli-issue");
+  const Result r = run_dstmd(dir, "run p.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  EXPECT_NE(r.out.find("N = 1024"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("projected wall time"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("ns per particle-step"), std::string::npos) << r.out;
+  // Only the dump was created.
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"p.toml", "start.data", "traj.dump"}));
+
+  const std::vector<DumpFrame> frames = read_lammps_dump(dir + "/traj.dump");
+  const std::vector<DumpFrame> reference = read_lammps_dump(reference_dir() + "/traj.dump");
+  ASSERT_EQ(frames.size(), 5u);
+  ASSERT_EQ(reference.size(), 5u);
+  const std::vector<std::string> columns = {"id", "type", "radius", "mass", "x",  "y",
+                                            "vx", "vy",   "omegaz", "fx",   "fy", "tqz"};
+  const double lx = reference[0].xhi - reference[0].xlo;  // untilted at step 0
+  const double ly = reference[0].yhi - reference[0].ylo;
+  const double boundary_velocity = 1e-4 * ly;
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    SCOPED_TRACE("frame " + std::to_string(f));
+    const DumpFrame& a = frames[f];
+    const DumpFrame& b = reference[f];
+    EXPECT_EQ(a.timestep, static_cast<std::int64_t>(250 * f));
+    EXPECT_EQ(a.columns, columns);
+    EXPECT_NEAR(a.xy, b.xy, 1e-12);
+    ASSERT_EQ(a.values.at("id"), b.values.at("id"));
+    const std::size_t n = b.values.at("id").size();
+    ASSERT_EQ(n, 1024u);
+    // Both codes wrap only at their own list builds: unfold the Lees–Edwards image first.
+    std::map<std::string, double> worst, scale;
+    for (const auto& c : columns) {
+      for (double v : b.values.at(c)) scale[c] = std::max(scale[c], std::fabs(v));
+      if (scale[c] == 0) scale[c] = 1;
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const double k = std::round((a.values.at("y")[i] - b.values.at("y")[i]) / ly);
+      for (const auto& c : columns) {
+        double d = a.values.at(c)[i] - b.values.at(c)[i];
+        if (c == "y") d -= k * ly;
+        if (c == "vx") d -= k * boundary_velocity;
+        if (c == "x") {
+          d -= k * a.xy;
+          d -= lx * std::round(d / lx);
+        }
+        worst[c] = std::max(worst[c], std::fabs(d) / scale[c]);
+      }
+    }
+    for (const auto& c : columns) EXPECT_LT(worst[c], 1e-8) << c;
+  }
+  fs::remove_all(dir);
+}
+
+TEST(Cli, EmbeddedDefaultProfileRuns) {
+  const std::string dir = test::make_temp_dir("cli-default");
+  const Result r = run_dstmd(dir,
+                             "run --set system.n=64 --set run.steps=40 --set output.dump.every=20 "
+                             "--set output.observables.every=10 --set output.checkpoint.every=20");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("embedded default"), std::string::npos) << r.out;
+  for (const char* f : {"observables.csv", "traj.dump", "checkpoint.bin", "final.data"})
+    EXPECT_TRUE(fs::exists(dir + "/" + f)) << f;
+  const std::vector<DumpFrame> frames = read_lammps_dump(dir + "/traj.dump");
+  ASSERT_EQ(frames.size(), 3u);
+  EXPECT_EQ(frames.back().timestep, 40);
+  const LammpsData d = read_lammps_data(dir + "/final.data");
+  EXPECT_EQ(d.particles.size(), 64u);
+  EXPECT_EQ(d.timestep, 40);
+  // observables: header + steps 0, 10, ..., 40
+  const std::string csv = read_file(dir + "/observables.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 6);
+  // A second run refuses to overwrite.
+  const auto before = snapshot(dir);
+  const Result again = run_dstmd(dir, "run --set system.n=64 --set run.steps=40");
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_EQ(snapshot(dir), before);
+  fs::remove_all(dir);
+}
+
+TEST(Cli, VersionAndProfileShow) {
+  const std::string dir = test::make_temp_dir("cli-show");
+  const Result v = run_dstmd(dir, "--version");
+  EXPECT_EQ(v.exit_code, 0);
+  EXPECT_EQ(v.out.rfind("dstmd ", 0), 0u) << v.out;
+
+  fs::copy_file(test::source_dir() + "/profiles/lammps-reference.toml", dir + "/p.toml");
+  const Result s = run_dstmd(dir, "profile show p.toml --set contact.kt=lammps-default");
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  const RunProfile shown = parse_profile(s.out, "shown.toml", "/elsewhere");
+  EXPECT_DOUBLE_EQ(shown.law.kt, 2.0 / 7.0);
+  EXPECT_EQ(*shown.lammps_data, (fs::path(dir) / "start.data").lexically_normal().string());
+  EXPECT_EQ(shown.steps, 1000);
+  EXPECT_EQ(snapshot(dir).size(), 1u);  // nothing created
+
+  const Result d = run_dstmd(dir, "profile show");
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  EXPECT_EQ(parse_profile(d.out, "d.toml", "/x").packing->n, 1024);
+
+  const Result bad = run_dstmd(dir, "frobnicate");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_EQ(bad.err.rfind("dstmd: error: ", 0), 0u) << bad.err;
+  fs::remove_all(dir);
+}
+
+// A resumed run keeps the profile's neighbour.near_skin (checkpoint version 2; version 1
+// did not store it, and a resume ran with the default near list).
+TEST(Cli, ResumeKeepsTheProfilesNearSkin) {
+  const std::string dir = test::make_temp_dir("cli-resume-near");
+  write_file(dir + "/p.toml", R"([system]
+lammps_data = "start.data"
+[shear]
+rate = 1e-4
+[neighbour]
+near_skin = 0
+[run]
+steps = 600
+[output.checkpoint]
+file = "ckpt.bin"
+every = 300
+)");
+  fs::copy_file(reference_dir() + "/start.data", dir + "/start.data");
+  ASSERT_EQ(run_dstmd(dir, "run p.toml --set run.steps=300").exit_code, 0);
+  const Result r = run_dstmd(dir, "run p.toml --resume");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find(" 0 near-list prunes"), std::string::npos) << r.out;
+  // The same run with the default inner skin does prune: the check above can fail.
+  const Result d = run_dstmd(dir, "run p.toml --set neighbour.near_skin=0.05 --set "
+                                  "output.checkpoint.file=\"other.bin\"");
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  EXPECT_EQ(d.out.find(" 0 near-list prunes"), std::string::npos) << d.out;
+  fs::remove_all(dir);
+}
+
+// --resume through the command line: 2N steps in one go against N steps, then N more from
+// the checkpoint; and a resume from an older checkpoint whose dump and observables already
+// run past it (an interrupted run). Outputs must agree byte for byte.
+TEST(Cli, ResumeIsBitwiseIdenticalToAnUninterruptedRun) {
+  const std::string profile = R"([system]
+lammps_data = "start.data"
+[shear]
+rate = 1e-4
+[run]
+steps = 600
+[output.dump]
+file = "traj.dump"
+every = 100
+[output.observables]
+file = "obs.csv"
+every = 25
+[output.checkpoint]
+file = "ckpt.bin"
+every = 200
+)";
+  const auto make_dir = [&](const std::string& tag) {
+    const std::string dir = test::make_temp_dir(tag);
+    write_file(dir + "/p.toml", profile);
+    fs::copy_file(reference_dir() + "/start.data", dir + "/start.data");
+    return dir;
+  };
+  const std::string full = make_dir("cli-resume-full");
+  ASSERT_EQ(run_dstmd(full, "run p.toml").exit_code, 0);
+
+  // N + N.
+  const std::string split = make_dir("cli-resume-split");
+  ASSERT_EQ(run_dstmd(split, "run p.toml --set run.steps=300").exit_code, 0);
+  EXPECT_EQ(read_lammps_dump(split + "/traj.dump").size(), 4u);
+  const Result r = run_dstmd(split, "run p.toml --resume");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("checkpoint"), std::string::npos) << r.out;
+  EXPECT_EQ(read_file(split + "/traj.dump"), read_file(full + "/traj.dump"));
+  EXPECT_EQ(read_file(split + "/obs.csv"), read_file(full + "/obs.csv"));
+  EXPECT_EQ(read_file(split + "/ckpt.bin"), read_file(full + "/ckpt.bin"));
+
+  // Interrupted: the checkpoint of step 200 with outputs that reached step 500.
+  const std::string crash = make_dir("cli-resume-crash");
+  ASSERT_EQ(run_dstmd(crash, "run p.toml --set run.steps=200").exit_code, 0);
+  fs::copy_file(crash + "/ckpt.bin", crash + "/ckpt-200.bin");
+  ASSERT_EQ(run_dstmd(crash, "run p.toml --resume --set run.steps=500").exit_code, 0);
+  EXPECT_EQ(read_lammps_dump(crash + "/traj.dump").back().timestep, 500);
+  fs::copy_file(crash + "/ckpt-200.bin", crash + "/ckpt.bin", fs::copy_options::overwrite_existing);
+  // A partial last frame, as a crash while writing would leave it.
+  { std::ofstream(crash + "/traj.dump", std::ios::app) << "ITEM: TIMESTEP\n5"; }
+  const Result rc = run_dstmd(crash, "run p.toml --resume --threads 2");
+  ASSERT_EQ(rc.exit_code, 0) << rc.err;
+  EXPECT_EQ(read_file(crash + "/traj.dump"), read_file(full + "/traj.dump"));
+  EXPECT_EQ(read_file(crash + "/obs.csv"), read_file(full + "/obs.csv"));
+
+  // A resume with another physics is refused and touches nothing.
+  const auto before = snapshot(crash);
+  const Result bad =
+      run_dstmd(crash, "run p.toml --resume --set shear.rate=2e-4 --set run.steps=900");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("'shear.rate'"), std::string::npos) << bad.err;
+  EXPECT_EQ(bad.err.find("run.steps,"), std::string::npos) << bad.err;  // steps may change
+  EXPECT_EQ(snapshot(crash), before);
+  // Resuming past the end of the run is refused too.
+  const Result past = run_dstmd(crash, "run p.toml --resume --set run.steps=100");
+  EXPECT_EQ(past.exit_code, 2);
+  EXPECT_NE(past.err.find("'run.steps'"), std::string::npos) << past.err;
+  EXPECT_EQ(snapshot(crash), before);
+  // Without a checkpoint there is nothing to resume.
+  const std::string none = make_dir("cli-resume-none");
+  const Result nr = run_dstmd(none, "run p.toml --resume");
+  EXPECT_EQ(nr.exit_code, 2);
+  EXPECT_NE(nr.err.find("'output.checkpoint.file'"), std::string::npos) << nr.err;
+  EXPECT_EQ(snapshot(none).size(), 2u);
+  for (const auto& d : {full, split, crash, none}) fs::remove_all(d);
+}
+
+}  // namespace
+}  // namespace dstmd

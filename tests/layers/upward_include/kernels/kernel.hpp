@@ -1,0 +1,3 @@
+// Fixture of the include-direction check: kernels and neighbour are of one rank.
+#pragma once
+#include <dstmd/neighbour/verlet_list.hpp>
