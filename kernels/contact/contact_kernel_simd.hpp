@@ -1,15 +1,17 @@
 // Vectorised contact kernel (xsimd): the same contact law as contact_kernel_scalar.hpp,
 // W pairs at a time, for one instruction set A (instantiated once per architecture in its
-// own translation unit, see contact_kernel_dispatch.hpp).
+// own translation unit, see kernels/dispatch.hpp).
 //
 // Differences to the scalar reference, all at the level of rounding: one reciprocal square
 // root per pair (rinv = 1/sqrt(r^2), r = r^2 rinv, 1/r^2 = rinv^2; on AVX-512 an estimate
-// refined by Newton steps), fused multiply-adds, the Coulomb test on squared magnitudes
-// with one reciprocal square root for the cap ratio (computed only if a lane slides), 1/kt
-// and m_eff precomputed. Tests compare it with the reference in ulps of the force scale.
+// refined by Newton steps), fused multiply-adds where xsimd provides them (AVX2; xsimd 8.1
+// has none for AVX-512, whose build multiplies and adds), the Coulomb test on squared
+// magnitudes with one reciprocal square root for the cap ratio (computed only if a lane
+// slides), 1/kt and m_eff precomputed. Tests compare it with the reference in ulps of the
+// force scale.
 //
-// Particle data are gathered by index (Zen 4 gathers are slow; see bench/RESULTS.md for
-// the measured alternatives).
+// Positions and velocities come from the kinematic rows when the caller has them
+// (kinematic_rows.hpp), else they are gathered by index; omega is always gathered.
 #pragma once
 
 #include <cstddef>
