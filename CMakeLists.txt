@@ -11,7 +11,11 @@ endif()
 # Tests and benchmarks only when dstmd is the project being built, not a subproject.
 option(DSTMD_BUILD_TESTS "Build the GoogleTest suite" ${PROJECT_IS_TOP_LEVEL})
 option(DSTMD_BUILD_BENCH "Build the Google Benchmark targets" ${PROJECT_IS_TOP_LEVEL})
-option(DSTMD_BUILD_CLI "Build the dstmd command-line tool" ON)
+# As a subproject (add_subdirectory, FetchContent) dstmd is the library alone: no CLI
+# (CLI11), no install rules, unless asked for.
+option(DSTMD_BUILD_CLI "Build the dstmd command-line tool" ${PROJECT_IS_TOP_LEVEL})
+option(DSTMD_INSTALL "Add dstmd's install rules (headers, library, CLI, CMake package)"
+       ${PROJECT_IS_TOP_LEVEL})
 option(DSTMD_NATIVE "Compile dstmd for the build machine's CPU (-march=native)" OFF)
 option(DSTMD_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; sanitizers everywhere)" OFF)
 if(DSTMD_FUZZ)
@@ -79,17 +83,26 @@ target_include_directories(dstmd_lib PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_include_directories(dstmd_lib SYSTEM PUBLIC $<BUILD_INTERFACE:${DSTMD_XSIMD_INCLUDE}>)
+# What a consumer needs: OpenMP (simulation.hpp includes <omp.h> and its templates hold
+# OpenMP loops) and the xsimd headers (aligned_vector.hpp, kernels), both PUBLIC; fmt is
+# compiled code the static library calls, so it is link-only (exported as LINK_ONLY and
+# found by dstmdConfig.cmake). Eigen and toml11 are header-only and used by .cpp files
+# only: nothing of them is left in libdstmd.a's link interface (BUILD_INTERFACE).
 target_link_libraries(dstmd_lib PUBLIC OpenMP::OpenMP_CXX
-                                PRIVATE Eigen3::Eigen toml11::toml11 fmt::fmt
+                                PRIVATE $<BUILD_INTERFACE:Eigen3::Eigen>
+                                        $<BUILD_INTERFACE:toml11::toml11> fmt::fmt
                                         $<BUILD_INTERFACE:dstmd_build_flags>)
 
 if(DSTMD_BUILD_CLI)
   find_package(CLI11 REQUIRED)
   add_executable(dstmd src/cli/main.cpp)
-  target_link_libraries(dstmd PRIVATE dstmd_lib CLI11::CLI11 fmt::fmt dstmd_build_flags)
+  target_link_libraries(dstmd PRIVATE dstmd_lib CLI11::CLI11 fmt::fmt toml11::toml11
+                                      dstmd_build_flags)
 endif()
 
-include(cmake/install.cmake)
+if(DSTMD_INSTALL)
+  include(cmake/install.cmake)
+endif()
 
 if(DSTMD_BUILD_TESTS)
   if(NOT DSTMD_BUILD_CLI)
