@@ -47,3 +47,21 @@ add_test(NAME Layers.TheCheckRejectsIncludesAgainstTheLayers
 set_tests_properties(Layers.TheCheckRejectsIncludesAgainstTheLayers PROPERTIES
   PASS_REGULAR_EXPRESSION
   "core/widget.hpp \\(core\\) includes engine.*kernels/kernel.hpp \\(kernels\\) includes neighbour")
+
+# The CMake package (tests/package/): an outside project builds against the installed tree
+# (examples/shear_driver, and every public header), and one builds dstmd as its
+# subdirectory (the library compiled once more, ~30 s on 2 cores). Each runs a build of its
+# own with -j2, so it takes both processors.
+if(DSTMD_INSTALL)
+  add_test(NAME Package.OutsideProjectBuildsAgainstTheInstalledPackage
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/check_installed_package.sh
+                   ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} ${CMAKE_COMMAND}
+                   ${CMAKE_CXX_COMPILER} $<CONFIG>)
+  set_tests_properties(Package.OutsideProjectBuildsAgainstTheInstalledPackage PROPERTIES
+    PROCESSORS 2 ENVIRONMENT "OMP_NUM_THREADS=2")
+endif()
+add_test(NAME Package.OutsideProjectBuildsDstmdAsASubdirectory
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/check_subdirectory_build.sh
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_COMMAND} ${CMAKE_CXX_COMPILER} $<CONFIG>)
+set_tests_properties(Package.OutsideProjectBuildsDstmdAsASubdirectory PROPERTIES
+  PROCESSORS 2 ENVIRONMENT "OMP_NUM_THREADS=2")
