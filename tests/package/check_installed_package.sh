@@ -15,8 +15,11 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 
 echo "== install into $prefix"
 "$cmake" --install "$build" --prefix "$prefix" > "$tmp/install.log" || { cat "$tmp/install.log"; fail "install"; }
-for f in lib/libdstmd.a bin/dstmd lib/cmake/dstmd/dstmdConfig.cmake \
-         lib/cmake/dstmd/dstmdConfigVersion.cmake lib/cmake/dstmd/dstmdTargets.cmake; do
+# The library directory is lib/ or, for a /usr prefix, lib/<multiarch>/ (GNUInstallDirs).
+package=$(dirname "$(find "$prefix" -path '*/cmake/dstmd/dstmdConfig.cmake' | head -n 1)")
+[ "$package" != . ] || fail "dstmdConfig.cmake was not installed"
+for f in bin/dstmd "${package#$prefix/}/../../libdstmd.a" "${package#$prefix/}/dstmdConfigVersion.cmake" \
+         "${package#$prefix/}/dstmdTargets.cmake"; do
   [ -f "$prefix/$f" ] || fail "$f was not installed"
 done
 links=$(find "$prefix" -type l)
@@ -31,7 +34,7 @@ echo "$(wc -l < "$tmp/installed") headers installed"
 echo "== the exported target"
 # No path of this source or build tree, none of dstmd's own flags, no Eigen/toml11.
 if grep -n -E -e "$src|$build|ffp-contract|march|-W[a-z]|Eigen|toml11|dstmd_build_flags" \
-     "$prefix"/lib/cmake/dstmd/*.cmake | grep -v -E '^[^:]+:[0-9]+:[[:space:]]*#'; then
+     "$package"/*.cmake | grep -v -E '^[^:]+:[0-9]+:[[:space:]]*#'; then
   fail "the installed package refers to the lines above"
 fi
 
