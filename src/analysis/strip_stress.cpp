@@ -239,18 +239,20 @@ const std::vector<std::string>& StripProfileWriter::columns() {
   return cols;
 }
 
-StripProfileWriter::StripProfileWriter(const std::string& path, bool overwrite, bool append) {
+std::string StripProfileWriter::column_line() {
+  std::string line;
+  for (const auto& c : columns()) line += (line.empty() ? "" : ",") + c;
+  return line + "\n";
+}
+
+StripProfileWriter::StripProfileWriter(const std::string& path, bool overwrite, bool append,
+                                       const std::string& preamble) {
   const bool exists = std::filesystem::exists(path);
   if (exists && !overwrite && !append)
     throw InputError(path, 0, "", "output file exists; refusing to overwrite");
   f_ = std::fopen(path.c_str(), append ? "a" : "w");
   if (!f_) throw InputError(path, 0, "", "cannot open strip profile file for writing");
-  if (!append || !exists) {
-    const auto& cols = columns();
-    for (std::size_t k = 0; k < cols.size(); ++k)
-      std::fprintf(f_, "%s%s", k ? "," : "", cols[k].c_str());
-    std::fputc('\n', f_);
-  }
+  if (!append || !exists) std::fputs((preamble + column_line()).c_str(), f_);
 }
 
 StripProfileWriter::~StripProfileWriter() {

@@ -57,6 +57,8 @@ const std::vector<SectionSchema>& schema() {
       {"run", {"steps", "threads"}},
       {"output.dump", {"file", "every", "columns"}},
       {"output.observables", {"file", "every"}},
+      {"output.strips", {"file", "every", "width"}},
+      {"output.particles", {"file", "every"}},
       {"output.checkpoint", {"file", "every"}},
       {"output.data", {"file"}},
   };
@@ -499,6 +501,7 @@ class Validator {
   void read_contact(const Value& doc);
   void read_outputs(const Value& doc);
   void check_distinct_files();
+  void read_strip_width(const Value& v, OutputStrips& s) const;
 
   std::string resolve(const std::string& file) const {
     fs::path p(file);
@@ -792,6 +795,19 @@ void Validator::read_outputs(const Value& doc) {
     s.every = required_integer(t, "output.observables", "every", 1, max64);
     out_.observables = s;
   }
+  if (const Value* t = lookup(doc, "output.strips")) {
+    OutputStrips s;
+    s.file = required_file(t, "output.strips", "file");
+    s.every = required_integer(t, "output.strips", "every", 1, max64);
+    if (const Value* w = child(*t, "width")) read_strip_width(*w, s);
+    out_.strips = s;
+  }
+  if (const Value* t = lookup(doc, "output.particles")) {
+    OutputParticles s;
+    s.file = required_file(t, "output.particles", "file");
+    s.every = required_integer(t, "output.particles", "every", 1, max64);
+    out_.particles = s;
+  }
   if (const Value* t = lookup(doc, "output.checkpoint")) {
     OutputCheckpoint c;
     c.file = required_file(t, "output.checkpoint", "file");
@@ -803,12 +819,37 @@ void Validator::read_outputs(const Value& doc) {
   }
 }
 
+void Validator::read_strip_width(const Value& v, OutputStrips& s) const {
+  // A length (1.4), or a multiple of the largest radius R as a string ("2R", "4R").
+  const std::string expected =
+      "expected a width > 0: a number (1.4) or a multiple of the largest radius R as a string "
+      "(\"2R\", \"4R\"), got " + describe(v);
+  if (v.is_integer() || v.is_floating()) {
+    s.width = v.is_integer() ? static_cast<double>(v.as_integer()) : v.as_floating();
+    s.width_in_radii = false;
+  } else if (v.is_string()) {
+    const std::string& text = v.as_string().str;
+    if (text.size() < 2 || text.back() != 'R') fail(v, "output.strips.width", expected);
+    const std::string factor = text.substr(0, text.size() - 1);
+    char* end = nullptr;
+    s.width = std::strtod(factor.c_str(), &end);
+    if (end != factor.c_str() + factor.size() || std::isspace(static_cast<unsigned char>(factor[0])))
+      fail(v, "output.strips.width", expected);
+    s.width_in_radii = true;
+  } else {
+    fail(v, "output.strips.width", expected);
+  }
+  if (!std::isfinite(s.width) || !(s.width > 0.0)) fail(v, "output.strips.width", expected);
+}
+
 void Validator::check_distinct_files() {
   // Two outputs in one file, or an output over the input, would destroy data.
   std::vector<std::pair<std::string, std::string>> files;  // (dotted key, path)
   if (out_.lammps_data) files.push_back({"system.lammps_data", *out_.lammps_data});
   if (out_.dump) files.push_back({"output.dump.file", out_.dump->file});
   if (out_.observables) files.push_back({"output.observables.file", out_.observables->file});
+  if (out_.strips) files.push_back({"output.strips.file", out_.strips->file});
+  if (out_.particles) files.push_back({"output.particles.file", out_.particles->file});
   if (out_.checkpoint) files.push_back({"output.checkpoint.file", out_.checkpoint->file});
   if (out_.final_data) files.push_back({"output.data.file", *out_.final_data});
   for (std::size_t a = 0; a < files.size(); ++a)
@@ -984,6 +1025,15 @@ std::string resolved_profile_toml(const RunProfile& p) {
   if (p.observables)
     s << "\n[output.observables]\nfile = " << quote(p.observables->file)
       << "\nevery = " << p.observables->every << "\n";
+  if (p.strips)
+    s << "\n[output.strips]\nfile = " << quote(p.strips->file) << "\nevery = " << p.strips->every
+      << "\nwidth = "
+      << (p.strips->width_in_radii ? quote(format_number(p.strips->width) + "R")
+                                   : format_double(p.strips->width))
+      << "\n";
+  if (p.particles)
+    s << "\n[output.particles]\nfile = " << quote(p.particles->file)
+      << "\nevery = " << p.particles->every << "\n";
   if (p.checkpoint)
     s << "\n[output.checkpoint]\nfile = " << quote(p.checkpoint->file)
       << "\nevery = " << p.checkpoint->every << "\n";

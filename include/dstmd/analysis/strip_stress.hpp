@@ -214,8 +214,10 @@ class StripStressHook {
 class StripProfileWriter {
  public:
   /// Refuses (InputError) to replace an existing file unless overwrite; append continues
-  /// an existing file (header written only if the file is new).
-  StripProfileWriter(const std::string& path, bool overwrite, bool append = false);
+  /// an existing file (header written only if the file is new). `preamble`: lines written
+  /// before the column line of a new file (each starting with '#', ending with '\n').
+  StripProfileWriter(const std::string& path, bool overwrite, bool append = false,
+                     const std::string& preamble = "");
   ~StripProfileWriter();
   StripProfileWriter(const StripProfileWriter&) = delete;
   StripProfileWriter& operator=(const StripProfileWriter&) = delete;
@@ -223,6 +225,8 @@ class StripProfileWriter {
   void flush();
   /// Column names in write order.
   static const std::vector<std::string>& columns();
+  /// The column line (names joined by ',', with its '\n').
+  static std::string column_line();
 
  private:
   std::FILE* f_ = nullptr;

@@ -31,6 +31,24 @@ struct OutputSeries {
   std::string file;               ///< CSV time series of global observables
   std::int64_t every = 0;         ///< > 0
 };
+/// [output.strips]: strip profiles (SPEC.md section 5).
+struct OutputStrips {
+  std::string file;
+  std::int64_t every = 0;  ///< > 0
+  /// Target strip width: `width` itself, or with width_in_radii `width` times the largest
+  /// radius R of the system (the paper's 2R = 1.4; "4R"). The run uses n = round(Ly / w)
+  /// strips of width Ly / n and reports it in the file's header.
+  double width = 2.0;
+  bool width_in_radii = true;
+  double target_width(double largest_radius) const {
+    return width_in_radii ? width * largest_radius : width;
+  }
+};
+/// [output.particles]: per-particle snapshots (SPEC.md section 6).
+struct OutputParticles {
+  std::string file;
+  std::int64_t every = 0;  ///< > 0
+};
 struct OutputCheckpoint {
   std::string file;
   std::int64_t every = 0;         ///< > 0; also written at the end of the run
@@ -77,6 +95,8 @@ struct RunProfile {
   // [output.*] (each optional)
   std::optional<OutputDump> dump;
   std::optional<OutputSeries> observables;
+  std::optional<OutputStrips> strips;
+  std::optional<OutputParticles> particles;
   std::optional<OutputCheckpoint> checkpoint;
   std::optional<std::string> final_data;  ///< [output.data] file: LAMMPS data at the end
 };

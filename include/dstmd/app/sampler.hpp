@@ -1,0 +1,55 @@
+// The analysis hooks of a stage, and the one place where a set of wanted measurements
+// (output_sink.hpp, Measurements) becomes a hook type for Simulation::run(k, hook).
+//
+//   observables alone          GlobalObservablesHook, observed in the kernel
+//   strips and/or particles    StripStressHook / ParticleStressHook / CompositeHook of both
+//   observables and the others the sampled step twice from a snapshot: once with the
+//                              strips / particles hook, then (restored) with the
+//                              observables hook alone, so that the observables row is the
+//                              in-kernel one whatever else is sampled (the per-sample path
+//                              sums in another order: the same value up to rounding, not
+//                              the same bytes). Costs one step more per such step.
+// Hooks change no force, so the state after a sampled step is that of a plain one.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+
+#include <dstmd/analysis/observables.hpp>
+#include <dstmd/analysis/particle_stress.hpp>
+#include <dstmd/analysis/strip_stress.hpp>
+#include <dstmd/app/output_sink.hpp>
+#include <dstmd/engine/simulation.hpp>
+
+namespace dstmd {
+
+class Sampler {
+ public:
+  /// Hooks for the measurements in `wanted`, for the simulation's box and particles (a new
+  /// Sampler after the box changes, e.g. a new shear rate).
+  Sampler(const Simulation& sim, const Measurements& wanted);
+
+  /// `steps` >= 1 steps in one run call, the last measured as `m` asks (none: plain steps).
+  /// The sample points into this Sampler (valid until the next call).
+  StepSample run(Simulation& sim, std::int64_t steps, const Measurements& m);
+  /// Measure the state at hand without a step (the initial state after Simulation::setup():
+  /// forces evaluated again without a history update, as LAMMPS's step-0 output). The state
+  /// afterwards is that of the observables' evaluation alone.
+  StepSample measure_current(Simulation& sim, const Measurements& m);
+
+ private:
+  /// Call advance(hook) with the hook of the strips and/or particles in m, then finish it.
+  template <class Advance>
+  void measure_strips_and_particles(Simulation& sim, const Measurements& m, Advance&& advance,
+                                    StepSample& out);
+  const GlobalObservables* finish_observables(const Simulation& sim);
+
+  GlobalObservablesHook observables_;
+  std::optional<StripStressHook> strips_;
+  std::optional<ParticleStressHook> particles_;
+  GlobalObservables observables_result_;
+  StripProfile strips_result_;
+  ParticleStress particles_result_;
+};
+
+}  // namespace dstmd
