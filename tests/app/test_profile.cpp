@@ -535,6 +535,86 @@ file = "f.data"
   EXPECT_EQ(*q.final_data, *p.final_data);
 }
 
+TEST(Profile, StripAndParticleOutputs) {
+  const RunProfile p = parse(kMinimal + R"(
+[output.strips]
+file = "s.csv"
+every = 100
+[output.particles]
+file = "p.txt"
+every = 1e3
+)");
+  ASSERT_TRUE(p.strips && p.particles);
+  EXPECT_EQ(p.strips->file, kBase + "/s.csv");
+  EXPECT_EQ(p.strips->every, 100);
+  EXPECT_TRUE(p.strips->width_in_radii);  // default 2R: the paper's 1.4 for R = 0.7
+  EXPECT_EQ(p.strips->target_width(0.7), 1.4);
+  EXPECT_EQ(p.particles->file, kBase + "/p.txt");
+  EXPECT_EQ(p.particles->every, 1000);
+  const RunProfile four = parse(kMinimal + "[output.strips]\nfile = \"s\"\nevery = 1\nwidth = \"4R\"\n");
+  EXPECT_EQ(four.strips->target_width(0.7), 2.8);
+  const RunProfile numeric = parse(kMinimal + "[output.strips]\nfile = \"s\"\nevery = 1\nwidth = 2\n");
+  EXPECT_FALSE(numeric.strips->width_in_radii);
+  EXPECT_EQ(numeric.strips->target_width(0.7), 2.0);
+  // The resolved profile names them and is an equivalent profile.
+  for (const RunProfile* r : {&p, &four, &numeric}) {
+    const RunProfile q = parse_profile(resolved_profile_toml(*r), "r.toml", "/elsewhere");
+    EXPECT_EQ(q.strips->file, r->strips->file);
+    EXPECT_EQ(q.strips->every, r->strips->every);
+    EXPECT_EQ(q.strips->width, r->strips->width);
+    EXPECT_EQ(q.strips->width_in_radii, r->strips->width_in_radii);
+  }
+  EXPECT_NE(resolved_profile_toml(four).find("[output.strips]\nfile = \"/runs/base/s\"\nevery = 1\nwidth = \"4R\"\n"),
+            std::string::npos);
+  EXPECT_NE(resolved_profile_toml(p).find("[output.particles]\nfile = \"/runs/base/p.txt\"\nevery = 1000\n"),
+            std::string::npos);
+  // A resume compares them like every other key.
+  EXPECT_EQ(profile_differences(p.text, "a", four.text, "b", {}),
+            (std::vector<std::string>{"output.particles.every", "output.particles.file",
+                                      "output.strips.every", "output.strips.file",
+                                      "output.strips.width"}));
+  EXPECT_EQ(profile_differences(four.text, "a", parse(kMinimal + "[output.strips]\nfile = \"s\"\nevery = 1\nwidth = 2.8\n").text, "b", {}),
+            (std::vector<std::string>{"output.strips.width"}));
+
+  struct Case {
+    std::string text;
+    int line;
+    std::string key;
+    std::string words;
+  };
+  const std::string head = kMinimal + "[output.strips]\nfile = \"s\"\nevery = 5\n";
+  const std::vector<Case> cases = {
+      {head + "width = 0\n", 6, "output.strips.width", "a width > 0"},
+      {head + "width = -1.4\n", 6, "output.strips.width", "a width > 0"},
+      {head + "width = \"R\"\n", 6, "output.strips.width", "\"2R\""},
+      {head + "width = \"4 R\"\n", 6, "output.strips.width", "\"4 R\""},
+      {head + "width = \" 4R\"\n", 6, "output.strips.width", "\" 4R\""},
+      {head + "width = \"-2R\"\n", 6, "output.strips.width", "a width > 0"},
+      {head + "width = \"nanR\"\n", 6, "output.strips.width", "a width > 0"},
+      {head + "width = true\n", 6, "output.strips.width", "boolean"},
+      {head + "widht = 1.4\n", 6, "output.strips.widht", "did you mean 'width'"},
+      {kMinimal + "[output.strips]\nfile = \"s\"\nevery = 0\n", 5, "output.strips.every", ">= 1"},
+      {kMinimal + "[output.strips]\nevery = 5\n", 3, "output.strips.file", "missing key"},
+      {kMinimal + "[output.particles]\nfile = \"p\"\nevery = 2.5\n", 5,
+       "output.particles.every", "2.5"},
+      {kMinimal + "[output.particles]\nfile = 3\nevery = 2\n", 4, "output.particles.file",
+       "file name"},
+      {kMinimal + "[output.particles]\nfile = \"p\"\nevery = 2\nwidth = 1\n", 6,
+       "output.particles.width", "unknown key"},
+      {kMinimal + "[output.particle]\nfile = \"p\"\n", 3, "output.particle",
+       "did you mean 'particles'"},
+      {kMinimal + "[output.strips]\nfile = \"s\"\nevery = 5\n[output.particles]\nfile = \"s\"\nevery = 5\n",
+       7, "output.particles.file", "output.strips.file"},
+  };
+  for (const Case& c : cases) {
+    const InputError e = parse_error(c.text);
+    EXPECT_EQ(e.file(), "p.toml") << c.text;
+    EXPECT_EQ(e.line(), c.line) << c.text << e.what();
+    EXPECT_EQ(e.key(), c.key) << c.text << e.what();
+    EXPECT_NE(std::string(e.what()).find(c.words), std::string::npos) << c.text << e.what();
+  }
+}
+
 TEST(Profile, Differences) {
   const RunProfile a = parse(kMinimal + "[shear]\nrate = 1e-4\n[run]\nsteps = 10\nthreads = 1\n");
   const RunProfile b = parse(kMinimal + "[shear]\nrate = 1e-4\n[run]\nsteps = 20\n");
