@@ -28,9 +28,9 @@ std::string ParticleSnapshotWriter::header(std::size_t n) {
          "the global contact stress. torque: sum of the contact torques on i (the dump's "
          "tqz); contacts: touching contacts of i at this step; x, y in the primary cell up to "
          "the skin (wrapped at list builds, as the dump).\n"
-         "# units: length = small diameter (radii 0.5 and 0.7), mass = area (density 1), time "
-         "= that of kn and dt; velocity length/time, omega 1/time, torque force*length, "
-         "shear_stress force/length (2D stress).\n"
+         "# units: those of the input (the paper's: length = small diameter, mass = area with "
+         "density 1, time from kn and dt); velocity length/time, omega 1/time, torque "
+         "force*length, shear_stress force/length (a 2D stress).\n"
          "# numpy: np.loadtxt(path).reshape(-1, " +
          std::to_string(n) + ", " + std::to_string(columns().size()) +
          ") (comment lines are skipped)\n"
