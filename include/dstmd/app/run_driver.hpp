@@ -7,14 +7,15 @@
 //   existing outputs (refused unless overwrite), the input data file, the checkpoint and
 //   the existing dump/observables files of a resume. An error never touches a file.
 // - Step numbering follows LAMMPS: the initial state is step n0 (the data file's
-//   timestep, 0 for a packing) and the run ends at step n0 + [run] steps. Dump frames and
-//   observables rows are written at every step that is a multiple of their `every`,
-//   including n0 (a frame of the setup forces, as LAMMPS writes at step 0); checkpoints at
-//   multiples of their `every` after n0 and at the last step.
+//   timestep, 0 for a packing) and the run ends at step n0 + [run] steps. Dump frames,
+//   observables rows, strip profiles and particle snapshots are written at every step that
+//   is a multiple of their `every`, including n0 (a frame of the setup forces, as LAMMPS
+//   writes at step 0); checkpoints at multiples of their `every` after n0 and at the last
+//   step. The run is one Stage of sinks (run_loop.hpp, sinks.hpp).
 // - Resume: the checkpoint named in [output.checkpoint] is restored bit for bit; its
-//   profile must equal the current one except [run] steps and [run] threads. Dump frames
-//   and observables rows after the checkpoint step are dropped, then the files are
-//   appended to, so an interrupted and resumed run writes the same bytes as an
+//   profile must equal the current one except [run] steps and [run] threads. Records of
+//   the appended files (dump, observables, strips, particles) after the checkpoint step
+//   are dropped, then the files are appended to, so an interrupted and resumed run writes the same bytes as an
 //   uninterrupted one. The [output.data] file of the resumed run replaces an existing one.
 #pragma once
 
