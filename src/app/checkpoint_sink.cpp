@@ -1,8 +1,7 @@
 // The checkpoint sink: the whole state, at multiples of `every` after n0 and at the end.
-#include <memory>
-
 #include <dstmd/app/sinks.hpp>
 #include <dstmd/io/checkpoint.hpp>
+#include <memory>
 
 namespace dstmd {
 namespace {
@@ -18,9 +17,7 @@ class CheckpointSink final : public OutputSink {
   void open(const Simulation&, OpenMode) override {}  // each checkpoint replaces the last
 
  private:
-  RecordCut scan(const Simulation&, std::int64_t, const InputErrorAt&) const override {
-    return {};
-  }
+  RecordCut scan(const Simulation&, std::int64_t, const InputErrorAt&) const override { return {}; }
   void write(const Simulation& sim, const StepSample&) override {
     write_checkpoint(path(), sim, profile_text_);
   }

@@ -1,10 +1,10 @@
 // The dump sink: LAMMPS text dump frames (io/lammps_dump.hpp).
+#include <dstmd/app/sinks.hpp>
+#include <dstmd/io/lammps_dump.hpp>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 
-#include <dstmd/app/sinks.hpp>
-#include <dstmd/io/lammps_dump.hpp>
 #include "record_scan.hpp"
 
 namespace dstmd {

@@ -1,8 +1,7 @@
 // The final data sink: the state of the last step as a LAMMPS data file.
-#include <memory>
-
 #include <dstmd/app/sinks.hpp>
 #include <dstmd/io/lammps_data.hpp>
+#include <memory>
 
 namespace dstmd {
 namespace {
@@ -17,9 +16,7 @@ class FinalDataSink final : public OutputSink {
   void open(const Simulation&, OpenMode mode) override { replace_ = mode != OpenMode::create; }
 
  private:
-  RecordCut scan(const Simulation&, std::int64_t, const InputErrorAt&) const override {
-    return {};
-  }
+  RecordCut scan(const Simulation&, std::int64_t, const InputErrorAt&) const override { return {}; }
   void write(const Simulation& sim, const StepSample&) override {
     const std::int64_t step = sim.step_count();
     write_lammps_data(path(), sim.particles(), sim.box(), sim.box().offset(step), step, replace_);

@@ -1,7 +1,7 @@
 // The observables sink: one CSV row of global observables per sampled step.
+#include <dstmd/app/sinks.hpp>
 #include <memory>
 
-#include <dstmd/app/sinks.hpp>
 #include "record_scan.hpp"
 
 namespace dstmd {

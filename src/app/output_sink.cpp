@@ -1,5 +1,4 @@
 #include <dstmd/app/output_sink.hpp>
-
 #include <filesystem>
 
 namespace dstmd {
@@ -26,8 +25,7 @@ std::optional<std::int64_t> OutputSchedule::next(std::int64_t after, std::int64_
   return n;
 }
 
-std::optional<std::int64_t> OutputSchedule::last_due(std::int64_t first,
-                                                     std::int64_t step) const {
+std::optional<std::int64_t> OutputSchedule::last_due(std::int64_t first, std::int64_t step) const {
   if (every <= 0) return std::nullopt;
   const std::int64_t m = multiple_at_or_below(step, every);
   if (m < first || (m == first && !at_first)) return std::nullopt;
@@ -73,8 +71,8 @@ void OutputSink::prepare_resume(const Simulation& sim, std::int64_t first,
     };
     throw error(file_key(), "cannot resume: '" + path_ + "' has " + name(cut.last_kept) +
                                 " as its last record up to the checkpoint step " +
-                                std::to_string(checkpoint_step) + ", expected " +
-                                name(expected) + "; it does not belong to this checkpoint");
+                                std::to_string(checkpoint_step) + ", expected " + name(expected) +
+                                "; it does not belong to this checkpoint");
   }
   cut_offset_ = cut.offset;
   last_record_ = cut.last_kept;

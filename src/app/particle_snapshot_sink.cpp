@@ -1,8 +1,8 @@
 // The per-particle snapshot sink (SPEC.md section 6, particle_snapshot_writer.hpp).
-#include <memory>
-
 #include <dstmd/app/particle_snapshot_writer.hpp>
 #include <dstmd/app/sinks.hpp>
+#include <memory>
+
 #include "record_scan.hpp"
 
 namespace dstmd {

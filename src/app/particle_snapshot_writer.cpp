@@ -1,18 +1,15 @@
-#include <dstmd/app/particle_snapshot_writer.hpp>
-
 #include <algorithm>
+#include <dstmd/app/particle_snapshot_writer.hpp>
+#include <dstmd/core/input_error.hpp>
 #include <filesystem>
 #include <numeric>
 #include <stdexcept>
 
-#include <dstmd/core/input_error.hpp>
-
 namespace dstmd {
 
 const std::vector<std::string>& ParticleSnapshotWriter::columns() {
-  static const std::vector<std::string> cols = {"id", "type",  "radius", "x",
-                                                "y",  "vx",    "vy",     "omega",
-                                                "torque", "shear_stress", "contacts"};
+  static const std::vector<std::string> cols = {
+      "id", "type", "radius", "x", "y", "vx", "vy", "omega", "torque", "shear_stress", "contacts"};
   return cols;
 }
 

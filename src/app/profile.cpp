@@ -823,7 +823,8 @@ void Validator::read_strip_width(const Value& v, OutputStrips& s) const {
   // A length (1.4), or a multiple of the largest radius R as a string ("2R", "4R").
   const std::string expected =
       "expected a width > 0: a number (1.4) or a multiple of the largest radius R as a string "
-      "(\"2R\", \"4R\"), got " + describe(v);
+      "(\"2R\", \"4R\"), got " +
+      describe(v);
   if (v.is_integer() || v.is_floating()) {
     s.width = v.is_integer() ? static_cast<double>(v.as_integer()) : v.as_floating();
     s.width_in_radii = false;
@@ -833,7 +834,8 @@ void Validator::read_strip_width(const Value& v, OutputStrips& s) const {
     const std::string factor = text.substr(0, text.size() - 1);
     char* end = nullptr;
     s.width = std::strtod(factor.c_str(), &end);
-    if (end != factor.c_str() + factor.size() || std::isspace(static_cast<unsigned char>(factor[0])))
+    if (end != factor.c_str() + factor.size() ||
+        std::isspace(static_cast<unsigned char>(factor[0])))
       fail(v, "output.strips.width", expected);
     s.width_in_radii = true;
   } else {

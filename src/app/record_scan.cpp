@@ -25,8 +25,9 @@ RecordCut scan_line_records(const std::string& path, const LineRecordFormat& for
   std::string head(format.header.size(), '\0');
   in.read(head.data(), static_cast<std::streamsize>(head.size()));
   if (static_cast<std::size_t>(in.gcount()) != head.size() || head != format.header)
-    throw error(key, "'" + path + "' does not start with the header this run writes; it was not "
-                     "written by this run (or with other settings)");
+    throw error(key, "'" + path +
+                         "' does not start with the header this run writes; it was not "
+                         "written by this run (or with other settings)");
   RecordCut cut;
   std::uintmax_t pos = head.size();
   std::string line;

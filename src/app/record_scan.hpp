@@ -2,11 +2,10 @@
 #pragma once
 
 #include <cstdint>
+#include <dstmd/app/output_sink.hpp>
 #include <functional>
 #include <optional>
 #include <string>
-
-#include <dstmd/app/output_sink.hpp>
 
 namespace dstmd {
 

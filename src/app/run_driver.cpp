@@ -15,13 +15,22 @@
 //   stores the box, so a resume recovers n0 and the last step n0 + [run] steps from it.
 // - Calibration: the first min(calibration_steps, steps) steps of the loop itself are timed
 //   (outputs included) and extrapolated; no steps are run twice.
-#include <dstmd/app/run_driver.hpp>
-
 #include <fmt/format.h>
 #include <omp.h>
 
 #include <algorithm>
 #include <chrono>
+#include <dstmd/analysis/observables.hpp>
+#include <dstmd/app/packing.hpp>
+#include <dstmd/app/run_driver.hpp>
+#include <dstmd/app/run_loop.hpp>
+#include <dstmd/app/sinks.hpp>
+#include <dstmd/core/input_error.hpp>
+#include <dstmd/engine/simulation.hpp>
+#include <dstmd/engine/time_step_stability.hpp>
+#include <dstmd/io/checkpoint.hpp>
+#include <dstmd/io/lammps_data.hpp>
+#include <dstmd/io/lammps_dump.hpp>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -29,17 +38,6 @@
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <dstmd/io/checkpoint.hpp>
-#include <dstmd/core/input_error.hpp>
-#include <dstmd/io/lammps_data.hpp>
-#include <dstmd/io/lammps_dump.hpp>
-#include <dstmd/analysis/observables.hpp>
-#include <dstmd/app/packing.hpp>
-#include <dstmd/app/run_loop.hpp>
-#include <dstmd/app/sinks.hpp>
-#include <dstmd/engine/simulation.hpp>
-#include <dstmd/engine/time_step_stability.hpp>
 
 namespace dstmd {
 namespace {
@@ -171,8 +169,8 @@ StartingPoint resume_point(const RunProfile& p) {
     throw profile_error(p, "output.checkpoint.file",
                         "cannot resume: checkpoint '" + ckpt + "' does not exist");
   CheckpointContent content = read_checkpoint(ckpt);
-  const std::vector<std::string> diff = profile_differences(
-      content.profile_text, ckpt, p.text, p.source, {"run.steps", "run.threads"});
+  const std::vector<std::string> diff = profile_differences(content.profile_text, ckpt, p.text,
+                                                            p.source, {"run.steps", "run.threads"});
   if (!diff.empty()) {
     std::string list;
     for (const auto& k : diff) list += (list.empty() ? "" : ", ") + k;
@@ -185,11 +183,11 @@ StartingPoint resume_point(const RunProfile& p) {
   start.first_step = content.box.origin_step();
   const std::int64_t ckpt_step = content.snapshot.step;
   if (ckpt_step > start.first_step + p.steps)
-    throw profile_error(p, "run.steps",
-                        fmt::format("cannot resume: the checkpoint is at step {}, after the "
-                                    "last step {} of this run (first step {} + steps {})",
-                                    ckpt_step, start.first_step + p.steps, start.first_step,
-                                    p.steps));
+    throw profile_error(
+        p, "run.steps",
+        fmt::format("cannot resume: the checkpoint is at step {}, after the "
+                    "last step {} of this run (first step {} + steps {})",
+                    ckpt_step, start.first_step + p.steps, start.first_step, p.steps));
   // The profile is the checkpoint's (checked above); a version 1 checkpoint lacks its
   // near_skin (the near list changes no result, only the speed).
   content.settings.neighbours.near_skin = p.near_skin;
@@ -218,7 +216,8 @@ void log_scene(std::ostream& log, const RunProfile& p, const Simulation& sim, co
       "dt < {:.4g} ({} mode)\n",
       stab.normal.contact_time(), stab.normal.contact_time() / box.dt(), stab.dt_limit(),
       stab.limiting_mode());
-  for (const auto& s : stage.sinks()) log << fmt::format("output {}: {}\n", s->file_key(), s->path());
+  for (const auto& s : stage.sinks())
+    log << fmt::format("output {}: {}\n", s->file_key(), s->path());
   log.flush();
 }
 
@@ -271,7 +270,8 @@ class ProgressLog {
       const double remaining = t / static_cast<double>(done) * static_cast<double>(total_ - done);
       *log_ << fmt::format(
                    "step {} ({:.0f}%), strain {:.6g}, elapsed {}, remaining ~{}, {} list builds",
-                   sim_.step_count(), 100.0 * static_cast<double>(done) / static_cast<double>(total_),
+                   sim_.step_count(),
+                   100.0 * static_cast<double>(done) / static_cast<double>(total_),
                    sim_.box().strain(sim_.step_count()), format_seconds(t),
                    format_seconds(remaining), sim_.neighbour_search().builds())
             << std::endl;
@@ -293,10 +293,10 @@ class ProgressLog {
   stage.flush();
   const ContactStability stab = lightest_contact_stability(sim.particles(), p.law, p.inertia, 0.0);
   const std::optional<std::int64_t> ckpt = stage.last_resume_point();
-  const std::string kept = p.checkpoint && ckpt
-                               ? fmt::format("the last checkpoint, '{}', holds step {}",
-                                             p.checkpoint->file, *ckpt)
-                               : std::string("no checkpoint was written");
+  const std::string kept =
+      p.checkpoint && ckpt
+          ? fmt::format("the last checkpoint, '{}', holds step {}", p.checkpoint->file, *ckpt)
+          : std::string("no checkpoint was written");
   throw std::runtime_error(
       fmt::format("{}.\n  The run stopped; outputs written before this step are kept and {}.\n  "
                   "dt = {:g} is below the stability limit {:.4g} of one contact, but a particle "
@@ -322,8 +322,7 @@ RunReport run_report(const Simulation& sim, const ProgressLog& progress, double 
   return report;
 }
 
-void log_summary(std::ostream& log, const Simulation& sim, const RunReport& r,
-                 std::int64_t total) {
+void log_summary(std::ostream& log, const Simulation& sim, const RunReport& r, std::int64_t total) {
   log << fmt::format(
       "done: {} steps in {} ({:.3g} ns per particle-step), {} neighbour-list "
       "builds, {} near-list prunes",
@@ -388,4 +387,3 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
 }
 
 }  // namespace dstmd
-

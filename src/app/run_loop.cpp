@@ -1,17 +1,14 @@
-#include <dstmd/app/run_loop.hpp>
-
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <stdexcept>
-
+#include <dstmd/app/run_loop.hpp>
 #include <dstmd/core/numerical_instability.hpp>
 #include <dstmd/engine/time_step_stability.hpp>
+#include <stdexcept>
 
 namespace dstmd {
 
-Stage::Stage(std::int64_t first, std::int64_t last,
-             std::vector<std::unique_ptr<OutputSink>> sinks)
+Stage::Stage(std::int64_t first, std::int64_t last, std::vector<std::unique_ptr<OutputSink>> sinks)
     : first_(first), last_(last), sinks_(std::move(sinks)) {
   if (last < first) throw std::invalid_argument("Stage: last step before the first");
 }
@@ -41,7 +38,8 @@ void Stage::flush() {
 std::optional<std::int64_t> Stage::last_resume_point() const {
   std::optional<std::int64_t> step;
   for (const auto& s : sinks_)
-    if (s->is_resume_point() && s->last_record()) step = std::max(step.value_or(*s->last_record()), *s->last_record());
+    if (s->is_resume_point() && s->last_record())
+      step = std::max(step.value_or(*s->last_record()), *s->last_record());
   return step;
 }
 
@@ -89,9 +87,9 @@ void RunLoop::require_finite_state() {
   if (finite_step_ == sim_.step_count()) return;
   const std::size_t a = first_non_finite(sim_.particles());
   if (a < sim_.particles().size())
-    throw NumericalInstability(
-        sim_.step_count(), fmt::format("particle id {} has a non-finite position or velocity",
-                                       sim_.particles().id[a]));
+    throw NumericalInstability(sim_.step_count(),
+                               fmt::format("particle id {} has a non-finite position or velocity",
+                                           sim_.particles().id[a]));
   finite_step_ = sim_.step_count();
 }
 

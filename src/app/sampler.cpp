@@ -1,9 +1,7 @@
 #include <dstmd/app/sampler.hpp>
-
+#include <dstmd/engine/hook_composition.hpp>
 #include <stdexcept>
 #include <utility>
-
-#include <dstmd/engine/hook_composition.hpp>
 
 namespace dstmd {
 
@@ -57,13 +55,15 @@ StepSample Sampler::run(Simulation& sim, std::int64_t steps, const Measurements&
     return out;
   }
   if (!m.observables) {
-    measure_strips_and_particles(sim, m, [&](auto& hook) { sim.run(steps, hook); }, out);
+    measure_strips_and_particles(
+        sim, m, [&](auto& hook) { sim.run(steps, hook); }, out);
     return out;
   }
   // run(k - 1) then step(hook) is bitwise run(k, hook) (simulation.hpp).
   if (steps > 1) sim.run(steps - 1);
   Simulation::Snapshot before = sim.snapshot();
-  measure_strips_and_particles(sim, m, [&](auto& hook) { sim.step(hook); }, out);
+  measure_strips_and_particles(
+      sim, m, [&](auto& hook) { sim.step(hook); }, out);
   sim.restore(std::move(before));
   observables_.reset();
   sim.step(observables_);

@@ -2,9 +2,9 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <dstmd/app/sinks.hpp>
 #include <memory>
 
-#include <dstmd/app/sinks.hpp>
 #include "record_scan.hpp"
 
 namespace dstmd {
@@ -47,10 +47,9 @@ class StripProfileSink final : public OutputSink {
     const double target = target_width(sim);
     const StripGrid grid(box.lx(), box.ly(), target);
     const std::string asked =
-        spec_.width_in_radii
-            ? fmt::format("{:.17g} = {:g}R, R = {:.17g} the largest radius", target, spec_.width,
-                          largest_radius(sim.particles()))
-            : fmt::format("{:.17g}", target);
+        spec_.width_in_radii ? fmt::format("{:.17g} = {:g}R, R = {:.17g} the largest radius",
+                                           target, spec_.width, largest_radius(sim.particles()))
+                             : fmt::format("{:.17g}", target);
     return fmt::format(
         "# dstmd strip profiles (SPEC.md section 5): {} strips of width w = Ly / {} = {:.17g} "
         "(asked for {}), Lx = {:.17g}, Ly = {:.17g}, strip area A_k = Lx w = {:.17g}\n"

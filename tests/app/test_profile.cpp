@@ -551,9 +551,11 @@ every = 1e3
   EXPECT_EQ(p.strips->target_width(0.7), 1.4);
   EXPECT_EQ(p.particles->file, kBase + "/p.txt");
   EXPECT_EQ(p.particles->every, 1000);
-  const RunProfile four = parse(kMinimal + "[output.strips]\nfile = \"s\"\nevery = 1\nwidth = \"4R\"\n");
+  const RunProfile four =
+      parse(kMinimal + "[output.strips]\nfile = \"s\"\nevery = 1\nwidth = \"4R\"\n");
   EXPECT_EQ(four.strips->target_width(0.7), 2.8);
-  const RunProfile numeric = parse(kMinimal + "[output.strips]\nfile = \"s\"\nevery = 1\nwidth = 2\n");
+  const RunProfile numeric =
+      parse(kMinimal + "[output.strips]\nfile = \"s\"\nevery = 1\nwidth = 2\n");
   EXPECT_FALSE(numeric.strips->width_in_radii);
   EXPECT_EQ(numeric.strips->target_width(0.7), 2.0);
   // The resolved profile names them and is an equivalent profile.
@@ -564,16 +566,21 @@ every = 1e3
     EXPECT_EQ(q.strips->width, r->strips->width);
     EXPECT_EQ(q.strips->width_in_radii, r->strips->width_in_radii);
   }
-  EXPECT_NE(resolved_profile_toml(four).find("[output.strips]\nfile = \"/runs/base/s\"\nevery = 1\nwidth = \"4R\"\n"),
+  EXPECT_NE(resolved_profile_toml(four).find(
+                "[output.strips]\nfile = \"/runs/base/s\"\nevery = 1\nwidth = \"4R\"\n"),
             std::string::npos);
-  EXPECT_NE(resolved_profile_toml(p).find("[output.particles]\nfile = \"/runs/base/p.txt\"\nevery = 1000\n"),
+  EXPECT_NE(resolved_profile_toml(p).find(
+                "[output.particles]\nfile = \"/runs/base/p.txt\"\nevery = 1000\n"),
             std::string::npos);
   // A resume compares them like every other key.
   EXPECT_EQ(profile_differences(p.text, "a", four.text, "b", {}),
             (std::vector<std::string>{"output.particles.every", "output.particles.file",
                                       "output.strips.every", "output.strips.file",
                                       "output.strips.width"}));
-  EXPECT_EQ(profile_differences(four.text, "a", parse(kMinimal + "[output.strips]\nfile = \"s\"\nevery = 1\nwidth = 2.8\n").text, "b", {}),
+  EXPECT_EQ(profile_differences(
+                four.text, "a",
+                parse(kMinimal + "[output.strips]\nfile = \"s\"\nevery = 1\nwidth = 2.8\n").text,
+                "b", {}),
             (std::vector<std::string>{"output.strips.width"}));
 
   struct Case {
@@ -595,15 +602,16 @@ every = 1e3
       {head + "widht = 1.4\n", 6, "output.strips.widht", "did you mean 'width'"},
       {kMinimal + "[output.strips]\nfile = \"s\"\nevery = 0\n", 5, "output.strips.every", ">= 1"},
       {kMinimal + "[output.strips]\nevery = 5\n", 3, "output.strips.file", "missing key"},
-      {kMinimal + "[output.particles]\nfile = \"p\"\nevery = 2.5\n", 5,
-       "output.particles.every", "2.5"},
+      {kMinimal + "[output.particles]\nfile = \"p\"\nevery = 2.5\n", 5, "output.particles.every",
+       "2.5"},
       {kMinimal + "[output.particles]\nfile = 3\nevery = 2\n", 4, "output.particles.file",
        "file name"},
       {kMinimal + "[output.particles]\nfile = \"p\"\nevery = 2\nwidth = 1\n", 6,
        "output.particles.width", "unknown key"},
       {kMinimal + "[output.particle]\nfile = \"p\"\n", 3, "output.particle",
        "did you mean 'particles'"},
-      {kMinimal + "[output.strips]\nfile = \"s\"\nevery = 5\n[output.particles]\nfile = \"s\"\nevery = 5\n",
+      {kMinimal + "[output.strips]\nfile = \"s\"\nevery = 5\n[output.particles]\nfile = "
+                  "\"s\"\nevery = 5\n",
        7, "output.particles.file", "output.strips.file"},
   };
   for (const Case& c : cases) {

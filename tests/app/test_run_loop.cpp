@@ -4,6 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <dstmd/app/output_sink.hpp>
+#include <dstmd/app/profile.hpp>
+#include <dstmd/app/run_driver.hpp>
+#include <dstmd/app/run_loop.hpp>
+#include <dstmd/app/sinks.hpp>
+#include <dstmd/core/input_error.hpp>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -11,12 +17,6 @@
 #include <string>
 #include <vector>
 
-#include <dstmd/app/output_sink.hpp>
-#include <dstmd/app/profile.hpp>
-#include <dstmd/app/run_driver.hpp>
-#include <dstmd/app/run_loop.hpp>
-#include <dstmd/app/sinks.hpp>
-#include <dstmd/core/input_error.hpp>
 #include "support/test_support.hpp"
 
 namespace dstmd {
@@ -199,7 +199,8 @@ TEST_F(RunLoopFiles, StripsAddUpToTheGlobalContactStress) {
         for (const std::size_t r : rows) mean += strips.rows[r][strips.col(part + c)];
         mean /= static_cast<double>(rows.size());
         const double global = g[obs.col(part + c)];
-        const double scale = std::fabs(g[obs.col("sigma_n_xx")]) + std::fabs(g[obs.col("sigma_n_yy")]);
+        const double scale =
+            std::fabs(g[obs.col("sigma_n_xx")]) + std::fabs(g[obs.col("sigma_n_yy")]);
         EXPECT_NEAR(mean, global, 1e-12 * scale) << "step " << step << " " << part << c;
       }
   }
@@ -271,10 +272,11 @@ TEST(RunLoopResume, EveryFileContinuesByteForByte) {
   run_in(crash, kScene + kNewSinks, {"run.steps=150"});
   fs::copy_file(crash + "/ckpt.bin", crash + "/ckpt-150.bin");
   run_in(crash, kScene + kNewSinks, {"run.steps=250"}, true);
-  fs::copy_file(crash + "/ckpt-150.bin", crash + "/ckpt.bin",
-                fs::copy_options::overwrite_existing);
+  fs::copy_file(crash + "/ckpt-150.bin", crash + "/ckpt.bin", fs::copy_options::overwrite_existing);
   { std::ofstream(crash + "/strips.csv", std::ios::app) << "300,15,0.75,"; }
-  { std::ofstream(crash + "/particles.txt", std::ios::app) << "# ITEM: TIMESTEP 300 time\n1 1 0.5"; }
+  {
+    std::ofstream(crash + "/particles.txt", std::ios::app) << "# ITEM: TIMESTEP 300 time\n1 1 0.5";
+  }
   run_in(crash, kScene + kNewSinks, {}, true);
   for (const std::string f : {"obs.csv", "traj.dump", "strips.csv", "particles.txt"})
     EXPECT_EQ(read_file(crash + "/" + f), read_file(full + "/" + f)) << f;
@@ -284,8 +286,7 @@ TEST(RunLoopResume, EveryFileContinuesByteForByte) {
   const std::size_t cut = text.find("\n150,");
   ASSERT_NE(cut, std::string::npos);
   std::ofstream(crash + "/strips.csv", std::ios::binary) << text.substr(0, cut + 1);
-  fs::copy_file(crash + "/ckpt-150.bin", crash + "/ckpt.bin",
-                fs::copy_options::overwrite_existing);
+  fs::copy_file(crash + "/ckpt-150.bin", crash + "/ckpt.bin", fs::copy_options::overwrite_existing);
   const std::string before = read_file(crash + "/particles.txt");
   try {
     run_in(crash, kScene + kNewSinks, {}, true);
@@ -326,8 +327,7 @@ TEST(RunLoopLibrary, AStageOfSinksOnASimulation) {
   EXPECT_EQ(read_csv(dir + "/obs.csv").rows.size(), 7u);
   EXPECT_EQ(stage.sinks()[1]->last_record(), 60);
   // The same stage again refuses to overwrite.
-  EXPECT_THROW(stage.check_locations(OpenMode::create, plain_input_error("library")),
-               InputError);
+  EXPECT_THROW(stage.check_locations(OpenMode::create, plain_input_error("library")), InputError);
   fs::remove_all(dir);
 }
 

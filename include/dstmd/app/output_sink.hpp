@@ -14,15 +14,14 @@
 #pragma once
 
 #include <cstdint>
-#include <functional>
-#include <optional>
-#include <string>
-
 #include <dstmd/analysis/observables.hpp>
 #include <dstmd/analysis/particle_stress.hpp>
 #include <dstmd/analysis/strip_stress.hpp>
 #include <dstmd/core/input_error.hpp>
 #include <dstmd/engine/simulation.hpp>
+#include <functional>
+#include <optional>
+#include <string>
 
 namespace dstmd {
 
@@ -136,7 +135,7 @@ class OutputSink {
   /// Scan the file for the cut at `checkpoint_step` (records after it, or one cut short by
   /// a crash, are dropped). Throws for a file this run did not write.
   virtual RecordCut scan(const Simulation& sim, std::int64_t checkpoint_step,
-                   const InputErrorAt& error) const = 0;
+                         const InputErrorAt& error) const = 0;
   virtual void write(const Simulation& sim, const StepSample& sample) = 0;
   /// For open(OpenMode::append): truncate the file at the cut.
   void cut_file() const;

@@ -10,12 +10,11 @@
 
 #include <cstdint>
 #include <cstdio>
-#include <string>
-#include <vector>
-
 #include <dstmd/analysis/particle_stress.hpp>
 #include <dstmd/core/lees_edwards_box.hpp>
 #include <dstmd/core/particles.hpp>
+#include <string>
+#include <vector>
 
 namespace dstmd {
 

@@ -21,13 +21,12 @@
 #pragma once
 
 #include <cstdint>
-#include <memory>
-#include <optional>
-#include <vector>
-
 #include <dstmd/app/output_sink.hpp>
 #include <dstmd/app/sampler.hpp>
 #include <dstmd/engine/simulation.hpp>
+#include <memory>
+#include <optional>
+#include <vector>
 
 namespace dstmd {
 

@@ -13,13 +13,12 @@
 #pragma once
 
 #include <cstdint>
-#include <optional>
-
 #include <dstmd/analysis/observables.hpp>
 #include <dstmd/analysis/particle_stress.hpp>
 #include <dstmd/analysis/strip_stress.hpp>
 #include <dstmd/app/output_sink.hpp>
 #include <dstmd/engine/simulation.hpp>
+#include <optional>
 
 namespace dstmd {
 

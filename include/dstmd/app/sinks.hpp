@@ -2,12 +2,11 @@
 // profile names, in the order the run loop writes them at a step.
 #pragma once
 
+#include <dstmd/app/output_sink.hpp>
+#include <dstmd/app/profile.hpp>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <dstmd/app/output_sink.hpp>
-#include <dstmd/app/profile.hpp>
 
 namespace dstmd {
 
