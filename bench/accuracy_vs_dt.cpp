@@ -52,7 +52,6 @@ Collision simulate_collision(double ri, double rj, double dt, double phase) {
   p.vx[0] = v0 * p.mass[1] / mt;
   p.vx[1] = -v0 * p.mass[0] / mt;
   EngineSettings s;  // the paper's law, mass-weighted damping, disc inertia
-  s.dt = dt;
   Simulation sim(p, LeesEdwardsBox(20.0, 20.0, 0.0, dt), s);
   const auto overlap = [&] {
     const Particles& q = sim.particles();
@@ -150,12 +149,11 @@ void sheared_packing(std::size_t n, double phi, double rate, double strain, std:
     Particles p = pk.particles;
     for (std::size_t a = 0; a < p.size(); ++a) p.vx[a] = rate * p.y[a];
     EngineSettings s = base;
-    s.dt = dt;
     const LeesEdwardsBox box(pk.lx, pk.ly, rate, dt, 0.0, 0);
     Simulation sim(p, box, s);
     const std::int64_t steps = std::llround(strain / (rate * dt));
     const std::int64_t samples = 400, every = std::max<std::int64_t>(1, steps / samples);
-    GlobalObservablesHook hook(n, box.boundary_velocity(), dt);
+    GlobalObservablesHook hook(n);
     std::vector<double> sxy, pressure, z;
     const auto t0 = std::chrono::steady_clock::now();
     sim.setup();

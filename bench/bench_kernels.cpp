@@ -128,7 +128,7 @@ void BM_ContactKernel(benchmark::State& state, KernelIsa isa, bool rows) {
     std::copy(s.list.history_x.begin(), s.list.history_x.end(), list.history_x.begin());
     std::copy(s.list.history_y.begin(), s.list.history_y.end(), list.history_y.begin());
     state.ResumeTiming();
-    kernel(particles, pairs, 0, n, s.shifts, s.settings.law, s.settings.dt, nullptr);
+    kernel(particles, pairs, 0, n, s.shifts, s.settings.law, s.box.dt(), nullptr);
     benchmark::DoNotOptimize(list.force_x.data());
     benchmark::ClobberMemory();
   }
@@ -206,7 +206,7 @@ void BM_ReducePairForces(benchmark::State& state) {
   const Scene& s = scene();
   VerletList list = s.list;
   select_contact_kernel(KernelIsa::reference, true, Recording::none)(
-      s.view(), list.view(), 0, list.size(), s.shifts, s.settings.law, s.settings.dt, nullptr);
+      s.view(), list.view(), 0, list.size(), s.shifts, s.settings.law, s.box.dt(), nullptr);
   Particles p = s.particles;
   PairRecordView records = list.record_view();
   const std::vector<std::uint32_t> order = reduction_order(list.incident_start.data(), p.size());
@@ -237,7 +237,7 @@ void BM_HalfKick(benchmark::State& state) {
 
 void BM_Drift(benchmark::State& state) {
   Particles p = scene().particles;
-  const double dt = scene().settings.dt;
+  const double dt = scene().box.dt();
   for (auto _ : state) {
     drift(0, p.size(), dt, p.vx.data(), p.vy.data(), p.x.data(), p.y.data());
     benchmark::DoNotOptimize(p.x.data());
@@ -253,7 +253,7 @@ void BM_KickDrift(benchmark::State& state) {
   SkinMaxima maxima;
   const DisplacementReference build{s.build_x.data(), s.build_y.data(), s.strain_since_build};
   for (auto _ : state) {
-    kick_drift(0, p.size(), s.settings.dt, p.half_dt_over_mass.data(),
+    kick_drift(0, p.size(), s.box.dt(), p.half_dt_over_mass.data(),
                p.half_dt_over_inertia.data(), p.fx.data(), p.fy.data(), p.torque.data(),
                p.vx.data(), p.vy.data(), p.omega.data(), p.x.data(), p.y.data(), build,
                DisplacementReference{}, maxima);

@@ -60,7 +60,6 @@ inline Simulation sheared(std::size_t n, double rate,
   for (std::size_t a = 0; a < p.particles.size(); ++a) p.particles.vx[a] = rate * p.particles.y[a];
   EngineSettings s;
   s.law = paper_law();
-  s.dt = 0.05;
   s.neighbours.skin = 0.2;
   s.neighbours.sort_every = 20;
   s.neighbours.near_skin = near_skin;

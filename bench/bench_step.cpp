@@ -60,7 +60,7 @@ void BM_SampledRun(benchmark::State& state) {
   omp_set_num_threads(static_cast<int>(state.range(1)));
   dstmd::Simulation sim = dstmd::bench::sheared(n, 1e-5);
   sim.run(100);
-  dstmd::GlobalObservablesHook hook(n, sim.box().boundary_velocity(), sim.settings().dt);
+  dstmd::GlobalObservablesHook hook(n);
   double sink = 0;
   for (auto _ : state) {
     hook.reset();

@@ -60,25 +60,32 @@ KernelIsa parse_isa(const std::string& name) {
                               "' (expected auto, reference, sse2, avx2 or avx512)");
 }
 
-ContactKernelFn select_contact_kernel(KernelIsa isa, bool update, Recording recording) {
-#define DSTMD_PICK(name)                                                                  \
-  switch (recording) {                                                                    \
-    case Recording::samples:                                                              \
-      return update ? contact_kernel_##name##_update_record                              \
-                    : contact_kernel_##name##_setup_record;                               \
-    case Recording::observations:                                                         \
-      return update ? contact_kernel_##name##_update_observe                             \
-                    : contact_kernel_##name##_setup_observe;                              \
-    default:                                                                              \
-      return update ? contact_kernel_##name##_update : contact_kernel_##name##_setup;    \
+KernelSet select_kernels(KernelIsa isa) {
+  KernelSet k;
+  k.isa = resolve_isa(isa);
+#define DSTMD_SET(name, pass)                             \
+  k.update = contact_kernel_##name##_update;              \
+  k.setup = contact_kernel_##name##_setup;                \
+  k.update_record = contact_kernel_##name##_update_record; \
+  k.setup_record = contact_kernel_##name##_setup_record;   \
+  k.update_observe = contact_kernel_##name##_update_observe; \
+  k.setup_observe = contact_kernel_##name##_setup_observe; \
+  k.particle_pass = pass;                                 \
+  break;
+  switch (k.isa) {
+    case KernelIsa::avx512: DSTMD_SET(avx512, particle_pass_avx512)
+    case KernelIsa::avx2: DSTMD_SET(avx2, particle_pass_avx2)
+    case KernelIsa::sse2: DSTMD_SET(sse2, particle_pass_baseline)
+    default: DSTMD_SET(reference, particle_pass_baseline)
   }
-  switch (resolve_isa(isa)) {
-    case KernelIsa::avx512: DSTMD_PICK(avx512);
-    case KernelIsa::avx2: DSTMD_PICK(avx2);
-    case KernelIsa::sse2: DSTMD_PICK(sse2);
-    default: DSTMD_PICK(reference);
-  }
-#undef DSTMD_PICK
+#undef DSTMD_SET
+  return k;
 }
+
+ContactKernelFn select_contact_kernel(KernelIsa isa, bool update, Recording recording) {
+  return select_kernels(isa).contact(update, recording);
+}
+
+ParticlePassFn select_particle_pass(KernelIsa isa) { return select_kernels(isa).particle_pass; }
 
 }  // namespace dstmd

@@ -1,5 +1,6 @@
-// Run-time choice of the contact kernel: one function pointer per (instruction set,
-// history update, recording), chosen in exactly one place (select_contact_kernel).
+// Run-time choice of the kernels: the instruction set a run asks for becomes every function
+// pointer a Simulation calls (contact kernels per history update and recording, the
+// per-particle pass), in exactly one place (select_kernels), once per Simulation.
 #pragma once
 
 #include <cstddef>
@@ -7,6 +8,7 @@
 
 #include <dstmd/core/kernel_isa.hpp>
 #include <dstmd/kernels/contact/contact_kernel_scalar.hpp>
+#include <dstmd/kernels/particle/particle_pass.hpp>
 #include <dstmd/kernels/recording/kernel_recording.hpp>
 
 namespace dstmd {
@@ -27,7 +29,34 @@ const char* isa_name(KernelIsa isa);
 /// Parse "auto", "reference", "sse2", "avx2", "avx512"; throws std::invalid_argument.
 KernelIsa parse_isa(const std::string& name);
 
+/// The kernels of one instruction set, resolved once.
+struct KernelSet {
+  KernelIsa isa = KernelIsa::reference;  ///< resolved (never automatic)
+  /// Contact kernels: with the history update (steps) or without (setup), recording nothing,
+  /// a sample per contact, or observations.
+  ContactKernelFn update = nullptr, setup = nullptr;
+  ContactKernelFn update_record = nullptr, setup_record = nullptr;
+  ContactKernelFn update_observe = nullptr, setup_observe = nullptr;
+  /// The per-particle pass (reference and SSE2: the baseline build).
+  ParticlePassFn particle_pass = nullptr;
+  /// The contact kernel of this set for (history update, recording).
+  ContactKernelFn contact(bool update_history, Recording recording) const {
+    switch (recording) {
+      case Recording::samples: return update_history ? update_record : setup_record;
+      case Recording::observations: return update_history ? update_observe : setup_observe;
+      default: return update_history ? update : setup;
+    }
+  }
+};
+
+/// Every kernel for `isa` (automatic: the best this CPU runs). Throws std::invalid_argument
+/// if the CPU cannot run `isa`.
+KernelSet select_kernels(KernelIsa isa);
+
+/// select_kernels(isa).contact(update_history, recording).
 ContactKernelFn select_contact_kernel(KernelIsa isa, bool update_history, Recording recording);
+/// select_kernels(isa).particle_pass.
+ParticlePassFn select_particle_pass(KernelIsa isa);
 
 // Per-architecture entry points (defined in kernels/contact_kernel_<isa>.cpp).
 #define DSTMD_DECLARE_CONTACT_KERNEL(isa, suffix)                                        \

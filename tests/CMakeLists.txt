@@ -24,6 +24,7 @@ endforeach()
 # machine). Serial, so that two 2-thread processes never share the 2 cores (OpenMP
 # barriers stall badly when oversubscribed).
 foreach(name test_lammps_reference test_lammps_live test_history_rebuild test_checkpoint test_neighbour_list test_near_list
+             test_pair_lists
              test_conservation test_hooks test_strip_stress)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_SUFFIX ".threads2"
     PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2" RUN_SERIAL TRUE)

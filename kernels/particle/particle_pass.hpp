@@ -8,7 +8,6 @@
 
 #include <cstddef>
 
-#include <dstmd/kernels/dispatch.hpp>
 #include <dstmd/kernels/particle/kinematic_rows.hpp>
 #include <dstmd/kernels/particle/pair_force_reduction.hpp>
 #include <dstmd/kernels/particle/velocity_verlet.hpp>
@@ -40,8 +39,8 @@ namespace detail {
 /// measurements and the rows in one loop, for a streamed step's pass (reduce, kick after
 /// it, open, with a Verlet-list reference and rows): each particle gets the operations of
 /// half_kick, kick_drift and pack_kinematic_rows in their order, so the numbers are
-/// bitwise theirs, with one pass over the arrays instead of four (2-3 % of a step, bench/
-/// RESULTS.md section 5b). The remainder of a range that is not a multiple of 8 goes
+/// bitwise theirs, with one pass over the arrays instead of four (bench/RESULTS.md
+/// section 5b). The remainder of a range that is not a multiple of 8 goes
 /// through those functions.
 template <bool Near>
 inline void close_open_drift_rows(const ParticlePassArgs& a, std::size_t begin, std::size_t end,
@@ -126,8 +125,5 @@ using ParticlePassFn = void (*)(const ParticlePassArgs&, std::size_t, std::size_
 void particle_pass_baseline(const ParticlePassArgs&, std::size_t, std::size_t, SkinMaxima&);
 void particle_pass_avx2(const ParticlePassArgs&, std::size_t, std::size_t, SkinMaxima&);
 void particle_pass_avx512(const ParticlePassArgs&, std::size_t, std::size_t, SkinMaxima&);
-
-/// The pass compiled for the ISA that `isa` resolves to (reference and SSE2: baseline).
-ParticlePassFn select_particle_pass(KernelIsa isa);
 
 }  // namespace dstmd

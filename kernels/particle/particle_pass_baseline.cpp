@@ -9,13 +9,3 @@ __attribute__((flatten)) void particle_pass_baseline(const ParticlePassArgs& a, 
   particle_pass(a, begin, end, maxima);
 }
 }  // namespace dstmd
-
-namespace dstmd {
-ParticlePassFn select_particle_pass(KernelIsa isa) {
-  switch (resolve_isa(isa)) {
-    case KernelIsa::avx512: return particle_pass_avx512;
-    case KernelIsa::avx2: return particle_pass_avx2;
-    default: return particle_pass_baseline;
-  }
-}
-}  // namespace dstmd

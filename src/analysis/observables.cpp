@@ -27,13 +27,19 @@ const std::vector<std::string>& observable_columns() {
   return cols;
 }
 
-GlobalObservablesHook::GlobalObservablesHook(std::size_t n_particles, double boundary_velocity,
-                                             double dt)
-    : boundary_velocity_(boundary_velocity), dt_step_(dt), n_particles_(n_particles) {}
+GlobalObservablesHook::GlobalObservablesHook(std::size_t n_particles)
+    : n_particles_(n_particles) {}
+
+void GlobalObservablesHook::begin_evaluation(const LeesEdwardsBox& box) {
+  box_ = EvaluationBox{box.boundary_velocity(), box.dt()};
+}
 
 void GlobalObservablesHook::contact(const ContactSample& s) {
+  if (!box_)
+    throw std::logic_error(
+        "GlobalObservablesHook::contact: no begin_evaluation() before the first sample");
   serial_records_.reserve_more(1);
-  const double image_vx = shift_ky(s.shift) * boundary_velocity_;  // ShiftTable::vx
+  const double image_vx = shift_ky(s.shift) * box_->boundary_velocity;  // ShiftTable::vx
   observe_contact(s, image_vx, total_, serial_records_);
 }
 
@@ -96,6 +102,7 @@ void GlobalObservablesHook::reset() {
   serial_records_.clear();
   for (PowerRecords& r : thread_records_) r.clear();
   used_chunks_ = 0;
+  box_.reset();
 }
 
 GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
@@ -106,6 +113,8 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   if (n != n_particles_)
     throw std::invalid_argument("GlobalObservablesHook made for " + std::to_string(n_particles_) +
                                 " particles, the simulation has " + std::to_string(n));
+  if (!box_)
+    throw std::logic_error("GlobalObservablesHook::finish: no force evaluation observed");
   GlobalObservables g;
   g.step = sim.step_count();
   g.time = static_cast<double>(g.step) * box.dt();
@@ -134,7 +143,9 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
       torque += o.torque;
     }
   };
-  const double ly = box.ly(), vb = box.boundary_velocity();
+  // The boundary velocity of the observed evaluation (equal to the box's unless the rate
+  // was changed since).
+  const double ly = box.ly(), vb = box_->boundary_velocity;
   const ParticleSums ps = chunked_sum<ParticleSums>(
       n, [] { return ParticleSums{}; },
       [&](ParticleSums& s, std::size_t begin, std::size_t end) {
@@ -261,7 +272,7 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   g.dissipation_tangential = total_power.dt;
   g.tangential_spring_energy_change = c.spring_change - c.discarded;
   g.dissipation_sliding =
-      -total_power.wt - g.tangential_spring_energy_change / dt_step_ - total_power.dt;
+      -total_power.wt - g.tangential_spring_energy_change / box_->dt - total_power.dt;
   g.torque_mean = n > 0 ? ps.torque / static_cast<double>(n) : 0.0;
   return g;
 }

@@ -148,7 +148,6 @@ Packing prepare_packing(const PackingSpec& spec, const ContactLaw& law, double d
   settings.kernel = KernelIsa::reference;
   settings.law = prep_law;
   settings.inertia = inertia;
-  settings.dt = dt;
   settings.neighbours = neighbours;
   settings.viscous_damping = protocol.viscous_damping;
   Simulation sim(std::move(p), LeesEdwardsBox(lx0, ly0, 0.0, dt), settings);

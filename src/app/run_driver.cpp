@@ -256,7 +256,6 @@ EngineSettings engine_settings(const RunProfile& p) {
   EngineSettings s;
   s.law = p.law;
   s.inertia = p.inertia;
-  s.dt = p.dt;
   s.neighbours.skin = p.skin;
   s.neighbours.near_skin = p.near_skin;
   s.neighbours.sort_every = p.sort_every;
@@ -430,7 +429,7 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
   };
 
   // One observables hook for the whole run (reset per sample: no allocation per sample).
-  GlobalObservablesHook observables_hook(n, sim->box().boundary_velocity(), sim->box().dt());
+  GlobalObservablesHook observables_hook(n);
   if (!options.resume) {
     sim->setup();
     const std::int64_t s0 = sim->step_count();

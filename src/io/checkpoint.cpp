@@ -30,7 +30,8 @@
 //     PROF  profile text            u64 length, bytes
 //     BOX_  lx ly rate dt origin_offset (f64), origin_step (i64)
 //     ENGN  kn kt gamma_n gamma_t mu (f64), tangential_damping, mass_weighted (u8),
-//           inertia (u8: 0 disc, 1 sphere), dt skin (f64), rebuild_every_step (u8),
+//           inertia (u8: 0 disc, 1 sphere), dt (equal to BOX_'s, checked), skin (f64),
+//           rebuild_every_step (u8),
 //           sort_every (i32), viscous_damping (f64), kernel as configured and kernel
 //           resolved by the writer (u8 each: 0 automatic, 1 reference, 2 sse2, 3 avx2,
 //           4 avx512); from version 2: near_skin (f64), near_min_lifetime (i64)
@@ -171,7 +172,7 @@ std::vector<std::uint8_t> encode(const Simulation& sim, const std::string& profi
   w.boolean(es.law.tangential_damping);
   w.boolean(es.law.mass_weighted_damping);
   w.u8(es.inertia == InertiaShape::disc ? 0 : 1);
-  w.f64(es.dt);
+  w.f64(box.dt());  // the box owns dt; this slot (a copy) stays for the format's sake
   w.f64(es.neighbours.skin);
   w.boolean(es.neighbours.rebuild_every_step);
   w.i32(es.neighbours.sort_every);
@@ -409,7 +410,11 @@ CheckpointContent decode(const std::string& file, const std::vector<std::uint8_t
     const std::uint8_t shape = r.u8();
     if (shape > 1) r.fail("unknown inertia shape " + std::to_string(shape));
     es.inertia = shape == 0 ? InertiaShape::disc : InertiaShape::sphere;
-    es.dt = r.f64_at_least(0.0, true, "dt");
+    // The engine's copy of dt: the box's (read above) is the one used; they must agree.
+    const double engine_dt = r.f64_at_least(0.0, true, "dt");
+    if (engine_dt != out.box.dt())
+      r.fail("the box's dt (" + fmt::format("{:.17g}", out.box.dt()) + ") and the engine's dt (" +
+             fmt::format("{:.17g}", engine_dt) + ") differ");
     es.neighbours.skin = r.f64_at_least(0.0, false, "skin");
     es.neighbours.rebuild_every_step = r.boolean("rebuild_every_step");
     es.neighbours.sort_every = r.i32();

@@ -228,7 +228,7 @@ int particles_outside_primary_cell(const Simulation& sim) {
 TEST(StripStress, StripsAddUpToTheGlobalContactStressForSeveralWidths) {
   Simulation& sim = sheared_scene();
   const std::size_t n = sim.particles().size();
-  GlobalObservablesHook global(n, sim.box().boundary_velocity(), sim.settings().dt);
+  GlobalObservablesHook global(n);
   StripStressHook two_r(sim.box(), 1.4), four_r(sim.box(), 5.6), uneven(sim.box(), 2.1);
   ContactRecorder recorder;
   CompositeHook hooks(global, two_r, four_r, uneven, recorder);
@@ -238,7 +238,7 @@ TEST(StripStress, StripsAddUpToTheGlobalContactStressForSeveralWidths) {
   bool outside = false;
   for (int attempt = 0; attempt < 20 && !outside; ++attempt) {
     for (int k = 0; k < 3000 && particles_outside_primary_cell(sim) == 0; ++k) sim.step();
-    global = GlobalObservablesHook(n, sim.box().boundary_velocity(), sim.settings().dt);
+    global = GlobalObservablesHook(n);
     for (StripStressHook* h : {&two_r, &four_r, &uneven}) h->clear();
     recorder.contacts.clear();
     sim.step(hooks);
@@ -335,7 +335,7 @@ TEST(StripStress, StripsAddUpToTheGlobalContactStressForSeveralWidths) {
 TEST(StripStress, KineticStripMassesSumToTotalMassAndKineticStressToTheGlobalOne) {
   Simulation& sim = sheared_scene();
   const std::size_t n = sim.particles().size();
-  GlobalObservablesHook global(n, sim.box().boundary_velocity(), sim.settings().dt);
+  GlobalObservablesHook global(n);
   StripStressHook two_r(sim.box(), 1.4), four_r(sim.box(), 5.6);
   CompositeHook hooks(global, two_r, four_r);
   sim.step(hooks);

@@ -62,13 +62,12 @@ Balance energy_balance(double dt, double total_time, bool dense) {
   }
   EngineSettings s;
   s.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 0.5, true, true};
-  s.dt = dt;
   Simulation sim(p, LeesEdwardsBox(scene.lx, scene.ly, rate, dt), s);
   auto energy = [](const GlobalObservables& g) {
     return g.kinetic_energy + g.rotational_energy + g.elastic_energy_normal +
            g.elastic_energy_tangential;
   };
-  GlobalObservablesHook h0(p.size(), sim.box().boundary_velocity(), sim.settings().dt);
+  GlobalObservablesHook h0(p.size());
   sim.setup();
   sim.evaluate_forces_without_history_update(h0);
   const GlobalObservables g0 = h0.finish(sim);
@@ -85,7 +84,7 @@ Balance energy_balance(double dt, double total_time, bool dense) {
   int samples = 0;
   const auto sample_every = static_cast<std::int64_t>(std::llround(1.0 / dt));
   for (std::int64_t n = 1; n <= steps; ++n) {
-    GlobalObservablesHook h(p.size(), sim.box().boundary_velocity(), sim.settings().dt);
+    GlobalObservablesHook h(p.size());
     sim.step(h);
     const GlobalObservables g = h.finish(sim);
     // Trapezoid in time: velocity Verlet's budget pairs the force of step n with the
@@ -166,6 +165,7 @@ struct CoupleHook {
     max_rel_overlap = std::max(max_rel_overlap, s.overlap / (s.r + s.overlap));
   }
   void separation(const SeparationSample& s) { inner.separation(s); }
+  void begin_evaluation(const LeesEdwardsBox& box) { inner.begin_evaluation(box); }
 };
 
 TEST(StressIdentity, AntisymmetricStressEqualsContactCouples) {
@@ -174,7 +174,7 @@ TEST(StressIdentity, AntisymmetricStressEqualsContactCouples) {
   s.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 0.5, true, true};
   Simulation sim(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, 1e-3, 0.05), s);
   sim.run(500);
-  CoupleHook hook{GlobalObservablesHook(sim.particles().size(), sim.box().boundary_velocity(), sim.settings().dt)};
+  CoupleHook hook{GlobalObservablesHook(sim.particles().size())};
   sim.step(hook);
   const GlobalObservables g = hook.inner.finish(sim);
   const double lhs = (g.stress_normal.xy + g.stress_tangential.xy) -

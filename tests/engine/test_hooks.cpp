@@ -86,7 +86,7 @@ struct HookedStep {
 
 HookedStep sheared_sample(Simulation& sim) {
   const std::size_t n = sim.particles().size();
-  GlobalObservablesHook global(n, sim.box().boundary_velocity(), sim.settings().dt);
+  GlobalObservablesHook global(n);
   ParticleStressHook per_particle(n);
   HookedStep out;
   CompositeHook hooks(global, per_particle, out.recorder);
@@ -104,6 +104,7 @@ struct SerialOnly {
   GlobalObservablesHook* hook;
   void contact(const ContactSample& s) { hook->contact(s); }
   void separation(const SeparationSample& s) { hook->separation(s); }
+  void begin_evaluation(const LeesEdwardsBox& box) { hook->begin_evaluation(box); }
 };
 static_assert(observes_in_kernel<GlobalObservablesHook>::value &&
               !observes_in_kernel<SerialOnly>::value);
@@ -132,10 +133,9 @@ TEST_P(KernelObservations, AgreeWithSerialSamplesAndAreThreadCountIndependent) {
   sim.run(200);
   ASSERT_GT(sim.verlet_list().size(), 8u * 512u);
   const std::size_t n = sim.particles().size();
-  const double vb = sim.box().boundary_velocity(), dt = sim.settings().dt;
   const int saved = omp_get_max_threads();
   std::vector<GlobalObservables> in_kernel;
-  GlobalObservablesHook reused(n, vb, dt);  // reset between samples, as the driver does
+  GlobalObservablesHook reused(n);  // reset between samples, as the driver does
   for (int threads : {1, 2, 2}) {
     omp_set_num_threads(threads);
     Simulation copy = sim;
@@ -145,7 +145,7 @@ TEST_P(KernelObservations, AgreeWithSerialSamplesAndAreThreadCountIndependent) {
   }
   omp_set_num_threads(2);
   Simulation copy = sim;
-  GlobalObservablesHook inner(n, vb, dt);
+  GlobalObservablesHook inner(n);
   SerialOnly serial{&inner};
   copy.step(serial);
   const GlobalObservables reference = inner.finish(copy);
@@ -285,16 +285,14 @@ TEST(CorrelationCoefficient, KnownSeries) {
 
 TEST(GlobalObservablesHook, FinishRejectsAnotherParticleCount) {
   Simulation sim(dense_scene().particles, shear_box(), shear_settings());
-  GlobalObservablesHook wrong(sim.particles().size() + 1, sim.box().boundary_velocity(),
-                              sim.settings().dt);
+  GlobalObservablesHook wrong(sim.particles().size() + 1);
   sim.step(wrong);
   EXPECT_THROW(wrong.finish(sim), std::invalid_argument);
 }
 
 TEST(GlobalObservablesHook, SecondEvaluationWithoutResetIsRejected) {
   Simulation sim(dense_scene().particles, shear_box(), shear_settings());
-  GlobalObservablesHook hook(sim.particles().size(), sim.box().boundary_velocity(),
-                             sim.settings().dt);
+  GlobalObservablesHook hook(sim.particles().size());
   sim.step(hook);
   const GlobalObservables first = hook.finish(sim);
   EXPECT_GT(first.contacts, 0);
@@ -334,12 +332,12 @@ TEST_P(HooksDoNotChangeTheTrajectory, HookedStepsEveryTenStepsVersusNoHook) {
   for (int s = 1; s <= 300; ++s) {
     if (s % 20 == 10) {
       // The global observables alone: observed in the kernel (Recording::observations).
-      GlobalObservablesHook global(n, hooked.box().boundary_velocity(), hooked.settings().dt);
+      GlobalObservablesHook global(n);
       hooked.step(global);
       sigma_sum += global.finish(hooked).stress_tangential.xy;
     } else if (s % 20 == 0) {
       // A composite: every contact's sample, replayed (Recording::samples).
-      GlobalObservablesHook global(n, hooked.box().boundary_velocity(), hooked.settings().dt);
+      GlobalObservablesHook global(n);
       StripStressHook strips(hooked.box(), 1.4), wide_strips(hooked.box(), 5.6);
       ParticleStressHook per_particle(n);
       CompositeHook hooks(global, strips, wide_strips, per_particle);
@@ -382,10 +380,9 @@ TEST_P(HooksDoNotChangeTheTrajectory, RunEndingInAHookedStepIsRunThenHookedStep)
   Simulation fused(dense_scene().particles, shear_box(), shear_settings(kernel));
   Simulation split(dense_scene().particles, shear_box(), shear_settings(kernel));
   const std::size_t n = fused.particles().size();
-  const double vb = fused.box().boundary_velocity(), dt = fused.settings().dt;
   for (int round = 0; round < 6; ++round) {
     const std::int64_t k = 7 + 11 * round;  // through several list rebuilds
-    GlobalObservablesHook a(n, vb, dt), b(n, vb, dt);
+    GlobalObservablesHook a(n), b(n);
     ParticleStressHook pa(n), pb(n);
     if (round % 2 == 0) {
       fused.run(k, a);

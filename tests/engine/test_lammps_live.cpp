@@ -166,7 +166,6 @@ EngineSettings engine_settings(const LiveCase& c) {
   s.law.tangential_damping = c.dampflag;
   s.law.mass_weighted_damping = true;
   s.inertia = c.inertia;
-  s.dt = c.dt;
   s.neighbours.skin = 0.2;
   return s;
 }

@@ -24,6 +24,8 @@ namespace {
 
 const std::vector<std::string> kCompared = {"x", "y", "vx", "vy", "omegaz", "fx", "fy", "tqz"};
 constexpr double kTolerance = 1e-8;
+/// The paper's time step (the box owns it).
+constexpr double kDt = 0.05;
 
 std::string reference_file(const std::string& name) {
   return test::shared_reference_dir() + "/lammps-paper-params/" + name;
@@ -42,7 +44,6 @@ EngineSettings paper_settings(KernelIsa kernel) {
   s.law.tangential_damping = true;
   s.law.mass_weighted_damping = true;
   s.inertia = InertiaShape::disc;
-  s.dt = 0.05;
   s.neighbours.skin = 0.2;
   return s;
 }
@@ -89,7 +90,7 @@ class LammpsReference : public ::testing::TestWithParam<KernelIsa> {
   }
   Simulation make_simulation() const {
     const EngineSettings s = paper_settings(GetParam());
-    const LeesEdwardsBox box(data_.lx, data_.ly, 1e-4, s.dt, data_.tilt, data_.timestep);
+    const LeesEdwardsBox box(data_.lx, data_.ly, 1e-4, kDt, data_.tilt, data_.timestep);
     return Simulation(data_.particles, box, s, data_.timestep);
   }
   /// Offset of the geometry the positions of the frame at step n belong to: s(n-1).
@@ -139,7 +140,7 @@ TEST_P(LammpsReference, MatchDoesNotDependOnTheListBuildSchedule) {
   // times than LAMMPS does; after unfolding the states must still agree.
   EngineSettings s = paper_settings(GetParam());
   s.neighbours.rebuild_every_step = true;
-  const LeesEdwardsBox box(data_.lx, data_.ly, 1e-4, s.dt, data_.tilt, data_.timestep);
+  const LeesEdwardsBox box(data_.lx, data_.ly, 1e-4, kDt, data_.tilt, data_.timestep);
   Simulation sim(data_.particles, box, s, data_.timestep);
   sim.setup();
   for (const DumpFrame& f : frames_) {
@@ -164,7 +165,7 @@ TEST_P(LammpsReference, ImageFlagsMustNotBeApplied) {
     p.y[a] += unwrapped.image_y[a] * unwrapped.ly;
   }
   const EngineSettings s = paper_settings(GetParam());
-  const LeesEdwardsBox box(data_.lx, data_.ly, 1e-4, s.dt, data_.tilt, data_.timestep);
+  const LeesEdwardsBox box(data_.lx, data_.ly, 1e-4, kDt, data_.tilt, data_.timestep);
   Simulation sim(p, box, s, data_.timestep);
   sim.setup();
   const FrameDeviation d = compare(sim, frames_[0], previous_offset(sim, frames_[0]));

@@ -49,18 +49,18 @@ struct Chain {
   }
 };
 
-EngineSettings chain_settings(bool mass_weighted, double dt) {
+// (The time step is the box's: chain.box(dt).)
+EngineSettings chain_settings(bool mass_weighted) {
   EngineSettings s;
   // dampflag 0: the tangential mode's own limit (w dt < 2, far above) does not interfere.
   s.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 1.0, false, mass_weighted};
-  s.dt = dt;
   return s;
 }
 
 OscillatorMode chain_alternating_mode(bool mass_weighted) {
   const double m = M_PI * Chain::kRadius * Chain::kRadius;
   const OscillatorMode one =
-      contact_stability(chain_settings(mass_weighted, 0.05).law, InertiaShape::disc, 0.0, m, m)
+      contact_stability(chain_settings(mass_weighted).law, InertiaShape::disc, 0.0, m, m)
           .normal;
   return {2.0 * one.omega_squared, 2.0 * one.damping_rate};
 }
@@ -71,7 +71,7 @@ double chain_growth(bool mass_weighted, double factor, int steps) {
   const Chain chain;
   const double a0 = 1e-9;
   const double dt = factor * chain_alternating_mode(mass_weighted).dt_limit();
-  Simulation sim(chain.particles(a0), chain.box(dt), chain_settings(mass_weighted, dt));
+  Simulation sim(chain.particles(a0), chain.box(dt), chain_settings(mass_weighted));
   sim.setup();
   sim.run(steps);
   for (std::size_t k = 0; k < 4; ++k) {
@@ -94,7 +94,7 @@ TEST(NormalModeStability, ChainLimitIsBelowTheOneContactLimit) {
   // A network is stiffer than one contact: the one-contact check is necessary only.
   const double m = M_PI * 0.25;
   const ContactStability one =
-      contact_stability(chain_settings(true, 0.05).law, InertiaShape::disc, 0.0, m, m);
+      contact_stability(chain_settings(true).law, InertiaShape::disc, 0.0, m, m);
   EXPECT_LT(chain_alternating_mode(true).dt_limit(), 0.7 * one.normal.dt_limit());
 }
 
@@ -129,8 +129,8 @@ double one_contact_tangential_decay(const TangentialCase& c, double factor, int 
   EngineSettings s;
   s.law = tangential_law(c);
   s.inertia = c.shape;
-  s.dt = factor * contact_stability(s.law, c.shape, 0.0, p.mass[0], p.mass[1]).dt_limit();
-  Simulation sim(p, LeesEdwardsBox(20.0, 20.0, 0.0, s.dt), s);
+  const double dt = factor * contact_stability(s.law, c.shape, 0.0, p.mass[0], p.mass[1]).dt_limit();
+  Simulation sim(p, LeesEdwardsBox(20.0, 20.0, 0.0, dt), s);
   sim.setup();
   double largest = 0.0, now = 0.0;
   for (int k = 0; k < steps; ++k) {
@@ -176,11 +176,11 @@ double chain_spin_growth(InertiaShape shape, bool mass_weighted, double factor, 
   const OscillatorMode one = contact_stability(s.law, shape, 0.0, m, m).tangential;
   const OscillatorMode spin{2.0 / (1.0 + c) * one.omega_squared,
                             2.0 / (1.0 + c) * one.damping_rate};
-  s.dt = factor * spin.dt_limit();
+  const double dt = factor * spin.dt_limit();
   Particles p = chain.particles(0.0);
   const double w0 = 1e-9;
   for (int j = 0; j < Chain::kN; ++j) p.omega[j] = w0;
-  Simulation sim(p, chain.box(s.dt), s);
+  Simulation sim(p, chain.box(dt), s);
   sim.setup();
   sim.run(steps);
   double w = 0.0;
@@ -219,17 +219,17 @@ TEST(OneContactLimit, PaperParametersAreLimitedByTheTangentialMode) {
 
 TEST(OneContactLimit, EngineRefusesATimeStepAtOrAboveIt) {
   const Chain chain;
-  EngineSettings s = chain_settings(true, 0.05);
+  EngineSettings s = chain_settings(true);
   const double m = M_PI * 0.25;
-  s.dt = contact_stability(s.law, s.inertia, 0.0, m, m).dt_limit();
+  double dt = contact_stability(s.law, s.inertia, 0.0, m, m).dt_limit();
   try {
-    Simulation sim(chain.particles(0.0), chain.box(s.dt), s);
+    Simulation sim(chain.particles(0.0), chain.box(dt), s);
     FAIL() << "dt at the limit was accepted";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("stability limit"), std::string::npos) << e.what();
   }
-  s.dt = std::nextafter(s.dt, 0.0);
-  EXPECT_NO_THROW(Simulation(chain.particles(0.0), chain.box(s.dt), s));
+  dt = std::nextafter(dt, 0.0);
+  EXPECT_NO_THROW(Simulation(chain.particles(0.0), chain.box(dt), s));
 }
 
 TEST(BlowUp, AParticleFlungAcrossTheBoxStopsTheStep) {
@@ -239,7 +239,7 @@ TEST(BlowUp, AParticleFlungAcrossTheBoxStopsTheStep) {
   // overflowing coordinate).
   test::Scene scene = test::lattice_scene(8, 8, 1.15, 0.02, 0.01, 0.01, 3);
   EngineSettings s;
-  Simulation sim(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, 1e-3, s.dt), s);
+  Simulation sim(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, 1e-3, 0.05), s);
   sim.setup();
   sim.run(10);
   sim.mutable_particles().vx[5] = 1e300;
@@ -263,7 +263,7 @@ TEST(BlowUp, ANaNFromCoincidentCentresStopsTheNextStep) {
     scene.particles.y[1] = scene.particles.y[0];
     EngineSettings s;
     s.kernel = isa;
-    Simulation sim(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, 1e-3, s.dt), s);
+    Simulation sim(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, 1e-3, 0.05), s);
     sim.setup();
     try {
       sim.run(50);

@@ -267,7 +267,6 @@ TEST(Checkpoint, ContentRoundTrip) {
   EXPECT_EQ(e.law.tangential_damping, f.law.tangential_damping);
   EXPECT_EQ(e.law.mass_weighted_damping, f.law.mass_weighted_damping);
   EXPECT_EQ(e.inertia, f.inertia);
-  EXPECT_EQ(e.dt, f.dt);
   EXPECT_EQ(e.neighbours.skin, f.neighbours.skin);
   EXPECT_EQ(e.neighbours.rebuild_every_step, f.neighbours.rebuild_every_step);
   EXPECT_EQ(e.neighbours.sort_every, f.neighbours.sort_every);
@@ -556,6 +555,30 @@ TEST_F(CorruptCheckpoint, ValuesNoInputCouldGiveAreRefused) {
     write_bytes(bad_, b);
     expect_refused("beyond +-2^53");
   }
+}
+
+TEST_F(CorruptCheckpoint, TwoTimeStepsThatDisagreeAreRefused) {
+  // The format holds dt twice (BOX_ and ENGN); the box's is the one used, and a file whose
+  // copies differ is refused rather than resumed with either.
+  const std::size_t box_dt = payload_of("BOX_") + 24, engine_dt = payload_of("ENGN") + 43;
+  double dt = 0.0;
+  std::memcpy(&dt, bytes_.data() + box_dt, sizeof dt);
+  ASSERT_EQ(dt, 0.05);
+  for (std::size_t at : {box_dt, engine_dt}) {
+    std::vector<char> b = bytes_;
+    put(b, at, 0.04);
+    fix_checksum(b);
+    write_bytes(bad_, b);
+    expect_refused("the box's dt (" + std::string(at == box_dt ? "0.040000000000000001" : "0.050000000000000003") +
+                   ") and the engine's dt (" +
+                   (at == box_dt ? "0.050000000000000003" : "0.040000000000000001") + ") differ");
+  }
+  std::vector<char> b = bytes_;  // both changed alike: read, with that dt
+  put(b, box_dt, 0.04);
+  put(b, engine_dt, 0.04);
+  fix_checksum(b);
+  write_bytes(bad_, b);
+  EXPECT_EQ(read_checkpoint(bad_).box.dt(), 0.04);
 }
 
 TEST_F(CorruptCheckpoint, ChecksummedGarbageIsRefusedOrReadNeverCrashes) {

@@ -34,7 +34,6 @@ Collision collide(double ri, double rj, bool mass_weighted, double dt) {
   p.vx[1] = -v0 * p.mass[0] / mt;
   EngineSettings s;
   s.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 1.0, true, mass_weighted};
-  s.dt = dt;
   Simulation sim(p, LeesEdwardsBox(20.0, 20.0, 0.0, dt), s);
   auto overlap = [&] {
     const auto& q = sim.particles();

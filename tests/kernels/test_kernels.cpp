@@ -152,7 +152,6 @@ const KernelScene& kernel_scene() {
     const test::Scene& s = dense_scene();
     EngineSettings settings;
     settings.law = sliding_law();
-    settings.dt = kDt;
     settings.kernel = KernelIsa::reference;
     Simulation sim(s.particles, sheared_box(s), settings);
     sim.run(40);
@@ -777,7 +776,6 @@ TEST(ReferenceKernel, ObservationModeGivesTheSameRecordsAndTheSamplesSums) {
 Simulation make_simulation(const test::Scene& s, KernelIsa isa) {
   EngineSettings settings;
   settings.law = sliding_law();
-  settings.dt = kDt;
   settings.kernel = isa;
   return Simulation(s.particles, sheared_box(s), settings);
 }

@@ -48,7 +48,8 @@ PassOutput run_pass(Pass pass, bool near = true) {
     if (a % 5 == 2) out.weight[a] = 0.0;  // exempt from the near list's check
   }
   out.rows.assign(kKinematicRow * padded_size(p.size()), 0.0);
-  ParticlePassArgs a = particle_pass_args(p, list, out.rows.data(), settings);
+  ParticlePassArgs a = particle_pass_args(p, list.record_view(), out.rows.data(), sim.box().dt(),
+                                          settings.viscous_damping);
   a.reduce = true;
   a.kick_after_reduce = true;
   a.open = true;

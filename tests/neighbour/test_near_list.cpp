@@ -44,8 +44,9 @@ bool same_bits(const aligned_vector<double>& a, const aligned_vector<double>& b,
 }
 
 /// Particles (in memory order: both runs sort the same way) and the Verlet list's pairs,
-/// histories and records, bit for bit.
-void expect_bitwise_equal(const Simulation& a, const Simulation& b) {
+/// histories and records, bit for bit (non-const: verlet_list() brings the near list's
+/// histories and records over).
+void expect_bitwise_equal(Simulation& a, Simulation& b) {
   const Particles &p = a.particles(), &q = b.particles();
   ASSERT_EQ(p.size(), q.size());
   const std::size_t n = p.size();
@@ -254,7 +255,7 @@ TEST(NearList, DisksApproachingFromBeyondTheInnerSkinStillCollide) {
     sim.run(500);
     return sim;
   };
-  const Simulation whole = collide(0.0), pruned = collide(0.05);
+  Simulation whole = collide(0.0), pruned = collide(0.05);
   // They met (gap closes in 150 steps, contact lasts ~ pi / sqrt(2 kn / m_eff)) and bounced.
   EXPECT_LT(pruned.particles().vx[0], 0.0);
   EXPECT_GT(pruned.particles().vx[1], 0.0);
@@ -296,7 +297,7 @@ TEST(NearList, APairDroppedAgainIsCaughtByTheNextCheck) {
     sim.run(900);
     return sim;
   };
-  const Simulation whole = collide(0.0), pruned = collide(0.05);
+  Simulation whole = collide(0.0), pruned = collide(0.05);
   EXPECT_LT(pruned.particles().vx[0], 0.0);  // they met and bounced
   EXPECT_GT(pruned.particles().vx[1], 0.0);
   EXPECT_GE(pruned.near_list().prunes(), 3);

@@ -2,13 +2,14 @@
 // the force loop of that step plus a pass over the particles after the step.
 //
 // Usage (what the driver does at sampling steps):
-//   GlobalObservablesHook hook(sim.particles().size(), sim.box().boundary_velocity(), dt);
-//   sim.step(hook);
+//   GlobalObservablesHook hook(sim.particles().size());
+//   sim.step(hook);                           // the hook takes dt and rate Ly of this step
 //   GlobalObservables g = hook.finish(sim);
 #pragma once
 
 #include <cstdint>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -60,16 +61,21 @@ const std::vector<std::string>& observable_columns();
 /// - one sample at a time (contact(), separation()), e.g. inside a CompositeHook.
 /// Both give the same observables up to rounding (the vector kernels sum lane-wise).
 /// A hook describes one force evaluation: reset() it before the next (observing a second
-/// evaluation in the kernel without reset() throws std::logic_error).
+/// evaluation in the kernel without reset() throws std::logic_error). The box quantities of
+/// that evaluation (dt, for dissipation as a power; the boundary velocity, for the images'
+/// velocity) come from the Simulation that runs it (begin_evaluation), so that a shear rate
+/// changed between steps is seen.
 class GlobalObservablesHook {
  public:
   static constexpr bool enabled = true;
-  /// dt: the time step (dissipation is reported as a power).
-  GlobalObservablesHook(std::size_t n_particles, double boundary_velocity, double dt);
+  explicit GlobalObservablesHook(std::size_t n_particles);
+  /// Called by the Simulation before the evaluation (takes_evaluation_box,
+  /// hook_composition.hpp); a hook fed by another one must be given it the same way.
+  void begin_evaluation(const LeesEdwardsBox& box);
   void contact(const ContactSample& s);
   void separation(const SeparationSample& s) { observe_separation(s, total_); }
-  /// Forget the accumulated sample, keeping the storage: a hook reused across sampling
-  /// steps allocates nothing after the first.
+  /// Forget the accumulated sample and the evaluation's box, keeping the storage: a hook
+  /// reused across sampling steps allocates nothing after the first.
   void reset();
 
   // In-kernel observation (observes_in_kernel, simulation.hpp). open_chunk() is called on
@@ -82,7 +88,8 @@ class GlobalObservablesHook {
   void end_kernel_observation();
 
   /// Call after the step (before the list changes: the power records name pairs of the
-  /// Verlet list): kinetic parts, powers with the full-step velocities, 1/A.
+  /// Verlet list): kinetic parts, powers with the full-step velocities, 1/A. Throws
+  /// std::logic_error if no evaluation was observed (no begin_evaluation since reset()).
   GlobalObservables finish(const Simulation& sim) const;
 
  private:
@@ -92,7 +99,11 @@ class GlobalObservablesHook {
     std::size_t begin, end;
   };
 
-  double boundary_velocity_ = 0, dt_step_ = 1;
+  /// The observed evaluation's box quantities, from begin_evaluation().
+  struct EvaluationBox {
+    double boundary_velocity, dt;
+  };
+  std::optional<EvaluationBox> box_;
   std::size_t n_particles_ = 0;
   ContactSums total_;             ///< serial contacts, then (end_kernel_observation) the chunks
   PowerRecords serial_records_;   ///< records of the serial interface

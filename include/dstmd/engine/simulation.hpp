@@ -15,31 +15,36 @@
 #include <omp.h>
 
 #include <cstdint>
+#include <optional>
 #include <type_traits>
 #include <utility>
 #include <vector>
 
-#include <dstmd/kernels/dispatch.hpp>
-#include <dstmd/kernels/contact/contact_kernel_scalar.hpp>
+#include <dstmd/core/aligned_vector.hpp>
 #include <dstmd/core/contact_law.hpp>
-#include <dstmd/kernels/particle/kinematic_rows.hpp>
 #include <dstmd/core/lees_edwards_box.hpp>
-#include <dstmd/neighbour/near_list.hpp>
-#include <dstmd/neighbour/neighbour_search.hpp>
-#include <dstmd/kernels/particle/pair_force_reduction.hpp>
-#include <dstmd/kernels/particle/particle_pass.hpp>
 #include <dstmd/core/particles.hpp>
+#include <dstmd/engine/hook_composition.hpp>
+#include <dstmd/engine/pair_lists.hpp>
 #include <dstmd/engine/stream_balance.hpp>
 #include <dstmd/engine/stream_schedule.hpp>
+#include <dstmd/kernels/contact/contact_kernel_scalar.hpp>
+#include <dstmd/kernels/dispatch.hpp>
+#include <dstmd/kernels/particle/kinematic_rows.hpp>
+#include <dstmd/kernels/particle/pair_force_reduction.hpp>
+#include <dstmd/kernels/particle/particle_pass.hpp>
 #include <dstmd/kernels/particle/velocity_verlet.hpp>
+#include <dstmd/neighbour/near_list.hpp>
+#include <dstmd/neighbour/neighbour_search.hpp>
 #include <dstmd/neighbour/verlet_list.hpp>
 
 namespace dstmd {
 
+/// How the engine computes: contact law, inertia, neighbour lists, drag, kernels. The time
+/// step is not here: the box owns it (LeesEdwardsBox::dt maps steps to time and offset).
 struct EngineSettings {
   ContactLaw law;
   InertiaShape inertia = InertiaShape::disc;
-  double dt = 0.05;
   NeighbourSettings neighbours;
   /// Drag f -= viscous_damping * v on every particle (LAMMPS fix viscous), applied after
   /// the contact forces; 0 for shear runs, used by packing preparation.
@@ -49,11 +54,11 @@ struct EngineSettings {
   KernelIsa kernel = KernelIsa::automatic;
 };
 
-/// The arrays of p and list (and the kinematic rows) wired into a particle pass, with the
-/// settings' dt and drag; which parts run (reduce, open) and the skin reference are left
-/// to the caller.
-ParticlePassArgs particle_pass_args(Particles& p, const VerletList& list, double* rows,
-                                    const EngineSettings& settings);
+/// The arrays of p, a list's records (and the kinematic rows) wired into a particle pass,
+/// with the time step and the drag; which parts run (reduce, open) and the skin reference
+/// are left to the caller.
+ParticlePassArgs particle_pass_args(Particles& p, const PairRecordView& records, double* rows,
+                                    double dt, double viscous_damping);
 
 /// A hook "observes in the kernel" when the recording kernel can write its measurements
 /// directly (Recording::observations, kernels/contact_observables.hpp) instead of a sample
@@ -63,7 +68,7 @@ ParticlePassArgs particle_pass_args(Particles& p, const VerletList& list, double
 ///   ObservationTarget open_chunk(std::size_t chunk, int thread, std::size_t pairs);
 ///   void close_chunk(std::size_t chunk);            // concurrent across chunks, per thread
 ///   void end_kernel_observation();                                    // serial, after
-/// GlobalObservablesHook (src/observables.hpp) is one.
+/// GlobalObservablesHook (analysis/observables.hpp) is one.
 template <class Hook, class = void>
 struct observes_in_kernel : std::false_type {};
 template <class Hook>
@@ -87,13 +92,15 @@ class BlockRecorder {
 };
 
 /// A hook that observes in the kernel gets the kernel's observations; any other hook gets
-/// every contact's sample, replayed in block order by finish().
+/// every contact's sample, replayed in block order by finish(). A hook that takes the box of
+/// the evaluation (takes_evaluation_box, hook_composition.hpp) gets it before the kernel.
 template <class Hook>
 class HookRecorder final : public BlockRecorder {
  public:
-  HookRecorder(Hook& hook, std::vector<ContactSampleBuffer>& samples)
+  HookRecorder(Hook& hook, std::vector<ContactSampleBuffer>& samples, const LeesEdwardsBox& box)
       : hook_(hook), samples_(samples) {
     if constexpr (kInKernel) hook_.ensure_fresh();  // before the step changes anything
+    if constexpr (takes_evaluation_box<Hook>::value) hook_.begin_evaluation(box);
   }
   Recording recording() const override {
     return kInKernel ? Recording::observations : Recording::samples;
@@ -171,7 +178,7 @@ class Simulation {
       run(steps);
     } else {
       if (steps <= 0) return;
-      HookRecorder<Hook> recorder(hook, samples_);
+      HookRecorder<Hook> recorder(hook, samples_, box_);
       run_streamed(steps, &recorder);
       recorder.finish();
     }
@@ -192,29 +199,26 @@ class Simulation {
   /// unique); contacts between particles that remain keep their history.
   Particles& mutable_particles() {
     forces_valid_ = false;
-    retire_near_list();
-    near_.forget_reference();
-    search_.keep_histories_by_id(particles_, list_);
+    search_.keep_histories_by_id(particles_, lists_.before_particles_change());
     return particles_;
   }
+  /// The box owns dt, the shear rate and the offset of every step.
   const LeesEdwardsBox& box() const { return box_; }
   const EngineSettings& settings() const { return settings_; }
   /// The whole Verlet list, with the histories and force records of the last evaluation
-  /// (brought up to date from the near list the kernels ran on, if they did: so not to be
-  /// called concurrently with another call on the same Simulation).
-  const VerletList& verlet_list() const {
-    sync_verlet_list();
-    return list_;
-  }
+  /// (brought over from the near list the kernels ran on, if they did).
+  const VerletList& verlet_list() { return lists_.verlet_list(); }
+  /// The same on a const Simulation, which brings nothing over: valid after a setup, a
+  /// hooked step or evaluation, a restore, or the non-const verlet_list(); throws
+  /// std::logic_error if the near list holds newer histories or records
+  /// (PairLists::verlet_list_current).
+  const VerletList& verlet_list() const { return std::as_const(lists_).verlet_list(); }
   /// Mutable access: the next run() checks the owner grouping of the pairs (and regroups).
-  VerletList& mutable_verlet_list() {
-    sync_verlet_list();
-    retire_near_list();
-    list_grouped_ = false;
-    return list_;
-  }
+  VerletList& mutable_verlet_list() { return lists_.mutable_verlet_list(); }
+  /// The pair lists (pair_lists.hpp): the Verlet list, the near list, their schedules.
+  const PairLists& pair_lists() const { return lists_; }
   /// The near list (near_list.hpp): active while the kernels run on it.
-  const NearList& near_list() const { return near_; }
+  const NearList& near_list() const { return lists_.near_list(); }
   /// The streamed step's split of particle chunks between threads (stream_balance.hpp).
   const StreamBalancer& stream_balancer() const { return balancer_; }
   const NeighbourSearch& neighbour_search() const { return search_; }
@@ -245,10 +249,42 @@ class Simulation {
     std::int64_t crossings = 0;
     bool forces_valid = false;
   };
+  /// Changes nothing (the histories and records are brought over into the copy).
   Snapshot snapshot() const;
   void restore(Snapshot s);
 
  private:
+  /// The kinematic rows (kinematic_rows.hpp) of the particles. Invariant: while current(),
+  /// every particle's row equals its x, y, vx, vy.
+  class KinematicRowStore {
+   public:
+    /// Sized for n particles, contents to be written by the caller (not current).
+    double* resize(std::size_t n) {
+      current_ = false;
+      rows_.resize(kKinematicRow * padded_size(n));
+      return rows_.data();
+    }
+    double* data() { return rows_.data(); }
+    const double* data() const { return rows_.data(); }
+    bool current() const { return current_; }
+    /// A pass wrote every particle's row.
+    void mark_current() { current_ = true; }
+    /// x, y, vx or vy changed (a kick, a wrap, a caller's access may follow).
+    void mark_stale() { current_ = false; }
+    /// Pack the rows if they are not current.
+    void refresh(const Particles& p);
+
+   private:
+    aligned_vector<double> rows_;
+    bool current_ = false;
+  };
+
+  /// One force evaluation: the image shifts of its geometry and the list it runs on.
+  struct Evaluation {
+    ShiftTable shifts;
+    PairLists::Target target;
+  };
+
   /// Contact forces for the current positions without a history update and without a
   /// kick (LAMMPS's setup evaluation; analyses at the current state). Steps go through
   /// run_streamed().
@@ -264,81 +300,46 @@ class Simulation {
   void maybe_rebuild(std::int64_t geometry_step, std::int64_t state_step);
   /// Before the kernel runs: rebuild if due, refresh stale rows; the image shifts of the
   /// geometry (that of step n for the evaluation made during step n + 1, whose positions
-  /// are those of `state_step` = n + 1).
-  /// With `prune`, the kernels may run on the near list; without (a recording or setup
-  /// evaluation), on the Verlet list, with the near list kept for the next plain step.
-  ShiftTable prepare_force_evaluation(std::int64_t state_step, bool prune);
+  /// are those of `state_step` = n + 1) and the list to run on (PairLists::prepare_evaluation:
+  /// with `prune` the near list if worth it, else the Verlet list).
+  Evaluation prepare_force_evaluation(std::int64_t state_step, bool prune);
   ParticleView particle_view() const;
   /// First half of a step: opening half kick, drift, skin measurement, kinematic rows.
   void kick_drift();
-  /// Point the pass's skin measurement at the build positions, with the strain since the
-  /// build at `geometry_step`; false (no measurement) if there is no build for these
-  /// particles.
-  /// The near list's reference too while it is active.
+  /// Point the pass's skin measurement at the build positions (and the near list's
+  /// reference while it is active), with the strain since the build at `geometry_step`;
+  /// false (no measurement) if there is no build for these particles.
   bool set_skin_reference(ParticlePassArgs& args, std::int64_t geometry_step) const;
-  /// Strain between the near list's prune and the geometry of `geometry_step`.
-  double strain_since_prune(std::int64_t geometry_step) const;
   /// Keep a pass's maxima (merged over its chunks) for the next skin checks; `measured`:
   /// the pass measured against the current references.
   void take_maxima(const std::vector<SkinMaxima>& maxima, bool measured);
-  /// The per-particle reduction of the records, without a kick (evaluate_forces).
+  /// The per-particle reduction of the Verlet list's records, without a kick
+  /// (evaluate_forces).
   void reduce();
-  void refresh_kinematic_rows();
   /// One step of run(): rebuild if due, then kernel + reduction + closing kick, and if
   /// open_next the next step's opening kick + drift + rows, streamed chunk by chunk; the
   /// kernel records through `recorder` if not null.
   void streamed_step(bool open_next, BlockRecorder* recorder);
-  /// Regroup the list by owner if it is not (after restore() or mutable access).
-  void ensure_owner_groups();
-  /// Before a force evaluation on the near list: prune it again if it is not active or its
-  /// check fires (near_list.hpp).
-  void maybe_prune(const ShiftTable& shifts);
-  /// The list the kernels run on: the near list if active, else the Verlet list.
-  VerletList& active_list() { return kernels_on_near_ ? near_.list() : list_; }
-  /// Copy the near list's histories and records into the Verlet list if it is behind.
-  void sync_verlet_list() const;
-  void sync_histories() const;
-  /// Sync, then run the kernels on the Verlet list until the next prune.
-  void retire_near_list();
 
   Particles particles_;
   LeesEdwardsBox box_;
   EngineSettings settings_;
+  KernelSet kernels_;  ///< every kernel of settings_.kernel, selected at construction
   NeighbourSearch search_;
-  // The Verlet list; mutable for verlet_list() const, which brings its histories and
-  // records up to date from the near list (sync_verlet_list).
-  mutable VerletList list_;
-  NearList near_;              ///< pruned from list_ between builds (near_list.hpp)
-  /// Which list holds the newest tangential histories while the near list is active: the
-  /// near list after the kernels ran on it, the Verlet list after an evaluation on the
-  /// whole list (a sampled step), both after a copy either way.
-  enum class NewestHistories { both, near_list, verlet_list };
-  mutable NewestHistories newest_histories_ = NewestHistories::both;
-  /// The kernels ran on near_ since its records were last copied into list_.
-  mutable bool records_behind_ = false;
-  DisplacementMaxima near_displacement_;  ///< against the near list's reference
-  bool near_displacement_valid_ = false;
-  std::int64_t near_pruned_at_ = 0;  ///< step of the last prune (for its lifetime)
-  bool kernels_on_near_ = false;       ///< this evaluation runs on near_ (set when prepared)
-  ContactKernelFn update_kernel_ = nullptr, setup_kernel_ = nullptr;
-  ParticlePassFn particle_pass_ = nullptr;  ///< per-particle passes for the kernel's ISA
-  DisplacementMaxima displacement_;         ///< measured by kick_drift() for the rebuild decision
-  std::vector<SkinMaxima> chunk_maxima_;    ///< per-chunk scratch of the passes
-  bool displacement_valid_ = false;
-  // (x, y, vx, vy) rows for the vector kernels (kinematic_rows.hpp), written by
-  // kick_drift() and, when stale, before a force evaluation.
-  aligned_vector<double> kinematic_rows_;
-  bool rows_current_ = false;  ///< rows match the arrays; cleared after every evaluation
+  PairLists lists_;
+  /// Measured by the last pass for the next rebuild decision, against the current build.
+  std::optional<DisplacementMaxima> displacement_;
+  std::vector<SkinMaxima> chunk_maxima_;  ///< per-chunk scratch of the passes
+  /// (x, y, vx, vy) rows for the vector kernels, written by the opening pass and, when
+  /// stale, before a force evaluation.
+  KinematicRowStore rows_;
   std::vector<ContactSampleBuffer> samples_;  ///< one per recording block, at sampling steps
-  bool list_grouped_ = true;                  ///< list_ known to be grouped by owner
-  bool schedule_stale_ = true;                ///< list_ changed since schedule_ was made
-  StreamSchedule schedule_;                   ///< of list_, for schedule_.threads threads
-  bool near_schedule_stale_ = true;           ///< the same for the near list
-  StreamSchedule near_schedule_;
-  StreamBalancer balancer_;                   ///< the schedule's split of chunks by thread
+  StreamBalancer balancer_;                   ///< the schedules' split of chunks by thread
   std::int64_t step_ = 0;
   std::int64_t crossings_ = 0;
   double wrap_energy_ = 0.0;
+  /// The stored forces are those of the current positions (LAMMPS's setup has run since the
+  /// last change): the state's own phase, checkpointed, not a copy's validity.
   bool forces_valid_ = false;
 };
 
@@ -347,14 +348,14 @@ class Simulation {
 template <class Hook>
 void Simulation::evaluate_forces(Hook& hook) {
   if constexpr (Hook::enabled) {
-    HookRecorder<Hook> recorder(hook, samples_);
+    HookRecorder<Hook> recorder(hook, samples_, box_);
     compute_pair_records(&recorder);
     recorder.finish();
   } else {
     compute_pair_records(nullptr);
   }
   reduce();
-  rows_current_ = false;  // the kick changed v; and callers may edit the particles next
+  rows_.mark_stale();  // callers may edit the particles next
   forces_valid_ = true;
 }
 

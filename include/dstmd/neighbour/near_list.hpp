@@ -1,9 +1,9 @@
 // The near list: the pairs of the Verlet list that can touch before the particles move an
 // inner skin relative to the shear flow (ARCHITECTURE.md, "Near list").
 //
-// At N = 16384, phi = 0.81, a quarter of the Verlet list's pairs (skin 0.2) do not touch,
-// and 15 % are farther apart than 0.05: the contact kernel and the reduction spend that
-// share of their time on zeros. Between two Verlet-list builds, the engine runs them on this
+// Many of the Verlet list's pairs do not touch, and the contact kernel and the reduction
+// spend their share of the time on zeros (bench/RESULTS.md section 11). Between two
+// Verlet-list builds, the engine (engine/pair_lists.hpp) runs them on this
 // sub-list instead, pruned from the Verlet list with an inner skin `near_skin` and checked
 // every step with its own displacement reference, exactly as the Verlet list is checked
 // against the particles outside it (SPEC.md section 3):
@@ -12,17 +12,16 @@
 //
 // with u_1, u_2 the two largest displacements since the prune among the particles whose
 // pairs may have been left out. One fast particle (a rattler) would otherwise set the pace
-// for all: in the fresh N = 16384 packing the fastest particle moves five times as far as
-// the 99th percentile. So a prune keeps every pair of a particle that moved more than
-// near_skin / 4 since the previous prune (about 1 % of them: bench/RESULTS.md section 11),
-// and the check leaves those particles out (weight 0 in the displacement measurement).
+// for all, so a prune keeps every pair of a particle that moved more than near_skin / 4
+// since the previous prune (few do), and the check leaves those particles out (weight 0 in
+// the displacement measurement).
 //
 // A pair left out is farther apart than R_i + R_j + near_skin, has no tangential history
 // (a pair with history is always kept) and joins two particles the check watches, so until
 // it fires the pair cannot touch, its force records are zero and its history stays zero:
 // exactly what the kernel would have computed for it. The trajectory is therefore bitwise
 // the same with and without the near list (adding a zero record changes no sum), which
-// tests/test_near_list.cpp checks.
+// tests/neighbour/test_near_list.cpp and tests/engine/test_pair_lists.cpp check.
 #pragma once
 
 #include <cstdint>
@@ -87,9 +86,8 @@ class NearList {
   /// After the particles were wrapped, re-sorted or replaced.
   void forget_reference() { has_reference_ = false; }
 
-  /// Whether to prune at all. A near list pays for its prune only if it lives long enough:
-  /// a prune costs about one to two steps (bench/RESULTS.md section 11), and in the fresh
-  /// tiled packing of N = 1M a near list would live ~12 steps. So pruning waits while
+  /// Whether to prune at all. A near list pays for its prune only if it lives long enough
+  /// (the prune's cost in steps: bench/RESULTS.md section 11), so pruning waits while
   ///  - the Verlet list's last build interval times near_skin / skin (the near list's
   ///    lifetime if the particles move steadily) is below `min_lifetime` steps
   ///    (NeighbourSettings::near_min_lifetime; 0 prunes always), or
