@@ -132,7 +132,6 @@ EngineSettings engine_settings(const RunProfile& p) {
   EngineSettings s;
   s.law = p.law;
   s.inertia = p.inertia;
-  s.dt = p.dt;
   s.neighbours.skin = p.skin;
   s.neighbours.near_skin = p.near_skin;
   s.neighbours.sort_every = p.sort_every;

@@ -2,13 +2,10 @@
 // (output_sink.hpp, Measurements) becomes a hook type for Simulation::run(k, hook).
 //
 //   observables alone          GlobalObservablesHook, observed in the kernel
-//   strips and/or particles    StripStressHook / ParticleStressHook / CompositeHook of both
-//   observables and the others the sampled step twice from a snapshot: once with the
-//                              strips / particles hook, then (restored) with the
-//                              observables hook alone, so that the observables row is the
-//                              in-kernel one whatever else is sampled (the per-sample path
-//                              sums in another order: the same value up to rounding, not
-//                              the same bytes). Costs one step more per such step.
+//   any other set              the wanted hooks (a CompositeHook of two or three) in one
+//                              evaluation; the observables hook then takes every contact's
+//                              sample, which gives its values up to rounding (another
+//                              summation order), not to the bit
 // Hooks change no force, so the state after a sampled step is that of a plain one.
 #pragma once
 
@@ -32,16 +29,13 @@ class Sampler {
   /// The sample points into this Sampler (valid until the next call).
   StepSample run(Simulation& sim, std::int64_t steps, const Measurements& m);
   /// Measure the state at hand without a step (the initial state after Simulation::setup():
-  /// forces evaluated again without a history update, as LAMMPS's step-0 output). The state
-  /// afterwards is that of the observables' evaluation alone.
+  /// forces evaluated again without a history update, as LAMMPS's step-0 output).
   StepSample measure_current(Simulation& sim, const Measurements& m);
 
  private:
-  /// Call advance(hook) with the hook of the strips and/or particles in m, then finish it.
-  template <class Advance>
-  void measure_strips_and_particles(Simulation& sim, const Measurements& m, Advance&& advance,
-                                    StepSample& out);
-  const GlobalObservables* finish_observables(const Simulation& sim);
+  /// Reset the hooks of m, call evaluate(hook) with the hook that makes them all, finish.
+  template <class Evaluate>
+  StepSample measure(Simulation& sim, const Measurements& m, Evaluate&& evaluate);
 
   GlobalObservablesHook observables_;
   std::optional<StripStressHook> strips_;
