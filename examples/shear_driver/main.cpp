@@ -21,9 +21,9 @@ int main(int argc, char** argv) {
   }
   const double dt = 0.05, rate = 1e-3;
   try {
-    // The paper's contact law (ContactLaw defaults: kn 1, kt 0.5, gamma 1, mu 1).
+    // The paper's contact law (ContactLaw defaults: kn 1, kt 0.5, gamma 1, mu 1); dt is
+    // the box's (below).
     dstmd::EngineSettings settings;
-    settings.dt = dt;
 
     // A dense packing, phi = 0.84, with a shortened preparation protocol.
     dstmd::PackingSpec spec;
@@ -42,7 +42,7 @@ int main(int argc, char** argv) {
     const dstmd::LeesEdwardsBox box(packing.lx, packing.ly, rate, dt);
     dstmd::Simulation sim(std::move(packing.particles), box, settings);
 
-    dstmd::GlobalObservablesHook hook(sim.particles().size(), box.boundary_velocity(), dt);
+    dstmd::GlobalObservablesHook hook(sim.particles().size());
     std::printf("%8s %10s %14s %14s %8s\n", "step", "strain", "sigma_xy", "pressure",
                 "coord");
     for (long done = 0; done < steps; done += every) {

@@ -3,7 +3,7 @@
 // touching contact the few values the dissipation powers need later (they pair this
 // step's forces with the full-step velocities, known only after the closing kick).
 //
-// This is the kernel-side half of GlobalObservablesHook (src/observables.*): instead of a
+// This is the kernel-side half of GlobalObservablesHook (include/dstmd/analysis/observables.hpp, src/analysis/observables.cpp): instead of a
 // 22-value ContactSample per contact replayed into the hook, the vector kernels add the
 // sums in registers and append 8 values per contact (ARCHITECTURE.md, "Analysis hooks").
 #pragma once

@@ -1,5 +1,5 @@
 // What a contact kernel records besides its per-pair records, chosen per call site at
-// compile time and passed at run time through one pointer (contact_kernel_dispatch.hpp).
+// compile time and passed at run time through one pointer (kernels/dispatch.hpp).
 #pragma once
 
 #include <cstddef>

@@ -124,7 +124,7 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
   g.stress_normal = scaled(Tensor2{c.sn_xx, c.sn_xy, c.sn_yx, c.sn_yy}, -inv_area);
   g.stress_tangential = scaled(Tensor2{c.st_xx, c.st_xy, c.st_yx, c.st_yy}, -inv_area);
 
-  // Mean flow U(y): strip means (src/strip_stress.hpp), particles mapped into the primary
+  // Mean flow U(y): strip means (include/dstmd/analysis/strip_stress.hpp), particles mapped into the primary
   // cell by the Lees–Edwards rule.
   const StripGrid grid(box.lx(), box.ly(), 2.0 * max_radius(p));
   StripProfile flow;

@@ -875,7 +875,7 @@ void Validator::run(const Value& doc) {
   out_.inertia = choice(integ, "integrate", "inertia", "disc", {"disc", "sphere"}) == "disc"
                      ? InertiaShape::disc
                      : InertiaShape::sphere;
-  // Contact kernel (kernels/contact_kernel_dispatch.hpp): "auto" = widest vector kernel
+  // Contact kernel (kernels/dispatch.hpp): "auto" = widest vector kernel
   // this CPU runs; "reference" = the scalar kernel in LAMMPS's operation order.
   out_.kernel = parse_isa(choice(integ, "integrate", "kernel", "auto",
                                  {"auto", "reference", "sse2", "avx2", "avx512"}));
@@ -1066,7 +1066,7 @@ std::vector<std::string> profile_differences(const std::string& text_a, const st
 
 // ---------------------------------------------------------------------------------------
 // The embedded default profile. profiles/default.toml must hold the same text
-// (tests/test_profile.cpp checks it).
+// (tests/app/test_profile.cpp checks it).
 
 const std::string& embedded_default_profile() {
   static const std::string text =

@@ -331,7 +331,7 @@ class Reader {
   const std::uint8_t* end_;
 };
 
-// Fixed codes, independent of the enum's order in contact_kernel_dispatch.hpp.
+// Fixed codes, independent of the enum's order in core/kernel_isa.hpp.
 KernelIsa kernel_from_code(const Reader& r, std::uint8_t code) {
   switch (code) {
     case 0:

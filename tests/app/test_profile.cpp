@@ -1,4 +1,4 @@
-// Profile parsing (src/profile.hpp): values, defaults, "lammps-default", overrides,
+// Profile parsing (include/dstmd/app/profile.hpp): values, defaults, "lammps-default", overrides,
 // relative paths, canonical text, and the file:line:key of every error.
 #include <gtest/gtest.h>
 

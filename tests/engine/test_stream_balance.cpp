@@ -1,8 +1,8 @@
-// The streamed step's load balancer (src/stream_balance.hpp) on synthetic busy times: it
+// The streamed step's load balancer (include/dstmd/engine/stream_balance.hpp) on synthetic busy times: it
 // moves chunks towards the thread that finishes first, settles where moving one more chunk
 // would not shorten the slower side, keeps every thread busy, and never moves on balanced
 // measurements. (That any split gives the same trajectory is the stream schedule's
-// dependency check, tests/test_stream_schedule.cpp.)
+// dependency check, tests/engine/test_stream_schedule.cpp.)
 #include <gtest/gtest.h>
 
 #include <algorithm>

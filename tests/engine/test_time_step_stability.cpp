@@ -1,4 +1,4 @@
-// Numerical stability at the extremes of the time step (src/time_step_stability.hpp): the
+// Numerical stability at the extremes of the time step (include/dstmd/engine/time_step_stability.hpp): the
 // velocity-Verlet limit w^2 dt^2 + 2 g dt < 4 of a damped contact, checked against the
 // engine itself just below and just above it, for the normal and the tangential mode and
 // both damping conventions; the one-contact limit refused up front; and a blow-up that is

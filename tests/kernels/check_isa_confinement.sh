@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # The library is built for baseline x86-64; only the per-ISA translation units (contact
-# kernels and particle passes, kernels/*_{avx2,avx512}.cpp) are compiled with wider
+# kernels and particle passes, kernels/*/*_{avx2,avx512}.cpp) are compiled with wider
 # instruction sets, and their functions run only after the run-time CPU check of
-# kernels/contact_kernel_dispatch.cpp. An inline helper that one of those files emits out
+# kernels/dispatch.cpp. An inline helper that one of those files emits out
 # of line (a weak symbol) could be picked by the linker for every caller and crash a CPU
 # without AVX (SIGILL). This check disassembles the binary and fails if any function
 # outside the per-ISA kernels and passes holds a VEX or EVEX instruction.
 #
-#   tests/check_isa_confinement.sh BINARY
+#   tests/kernels/check_isa_confinement.sh BINARY
 set -euo pipefail
 binary=$1
 command -v objdump > /dev/null || { echo "objdump not found (binutils)" >&2; exit 1; }

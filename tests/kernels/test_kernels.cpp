@@ -30,7 +30,7 @@ namespace {
 // pairs of the scene's list (non-touching pairs included, which only lowers the scale).
 //
 // Where the ulps come from: the vector kernel rounds differently in a few places
-// (kernels/contact_kernel_simd.hpp header): rinv = 1/sqrt(r^2), r = r^2 rinv and
+// (kernels/contact/contact_kernel_simd.hpp header): rinv = 1/sqrt(r^2), r = r^2 rinv and
 // 1/r^2 = rinv^2 instead of sqrt and two divisions, FMAs, the Coulomb test on squared
 // magnitudes, the cap ratio from one division and 1/kt precomputed. The dominant term is r:
 // it may differ from the correctly rounded sqrt by up to ~1.5 ulp of r, and it enters the
@@ -507,7 +507,7 @@ TEST_P(KernelVsReference, RangesStartingAtBatchBoundariesComposeBitwise) {
 
 TEST_P(KernelVsReference, RangeEndingInsideABatchWritesNothingPastItsEnd) {
   // A range may end anywhere: its last, partial batch stores only the lanes before `end`
-  // (kernels/contact_kernel_simd.hpp, store_lanes), so the pairs of the next range keep
+  // (kernels/contact/contact_kernel_simd.hpp, store_lanes), so the pairs of the next range keep
   // their histories. (Before 68aaf0e the stores were full width and zeroed the histories
   // of the pairs [end, roundup(end, W)).) Inside the range the results are those of the
   // whole-list call, bitwise.
@@ -671,7 +671,7 @@ TEST(ReferenceKernel, RecordModeGivesTheSameRecordsBitwiseAndMatchingSamples) {
   check_record_mode(KernelIsa::reference);
 }
 
-/// Observation mode (kernels/contact_observables.hpp) computes the same records bitwise as
+/// Observation mode (kernels/recording/contact_observables.hpp) computes the same records bitwise as
 /// the plain kernel; its sums are those of the samples to round-off and its power records
 /// are the touching pairs in order, with the samples' values.
 void check_observation_mode(KernelVariant variant) {

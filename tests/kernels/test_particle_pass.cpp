@@ -1,4 +1,4 @@
-// The per-particle pass (kernels/particle_pass.hpp) compiled for each instruction set
+// The per-particle pass (kernels/particle/particle_pass.hpp) compiled for each instruction set
 // computes bitwise what the baseline build computes: every operation is the same IEEE
 // operation (no contraction), only the vector width differs.
 #include <gtest/gtest.h>

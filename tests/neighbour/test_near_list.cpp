@@ -1,4 +1,4 @@
-// The near list (src/near_list.hpp): the kernels run on the pairs of the Verlet list that
+// The near list (include/dstmd/neighbour/near_list.hpp): the kernels run on the pairs of the Verlet list that
 // can touch before the particles move an inner skin, and the trajectory is bitwise the one
 // without it. These suites also run with 2 threads (tests/CMakeLists.txt).
 #include <gtest/gtest.h>

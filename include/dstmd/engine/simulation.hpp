@@ -61,7 +61,7 @@ ParticlePassArgs particle_pass_args(Particles& p, const PairRecordView& records,
                                     double dt, double viscous_damping);
 
 /// A hook "observes in the kernel" when the recording kernel can write its measurements
-/// directly (Recording::observations, kernels/contact_observables.hpp) instead of a sample
+/// directly (Recording::observations, kernels/recording/contact_observables.hpp) instead of a sample
 /// per contact. It provides, besides contact(s) / separation(s):
 ///   void ensure_fresh() const;  // throws if it cannot take an evaluation (before any work)
 ///   void begin_kernel_observation(std::size_t chunks, int threads);   // serial, before
