@@ -124,9 +124,9 @@ struct ShiftLookup<xsimd::avx512f> {
 #endif
 
 /// Whether the kernel for A loads the kinematic rows (when given) instead of gathering.
-/// Measured (bench_kernels, load:rows against load:gather): AVX-512 1.7x faster per pair,
-/// AVX2 the same; rows built from scalar loads were 3x slower for SSE2 than its gathers
-/// (store-forwarding stalls), so SSE2 keeps gathering and has no load_rows.
+/// Rows pay where they beat the hardware gathers (AVX-512; AVX2 breaks even); SSE2 would
+/// transpose them from scalar loads, which stall on store forwarding, so it keeps
+/// gathering and has no load_rows (bench/RESULTS.md section 4, bench_kernels load:*).
 template <class A>
 inline constexpr bool kLoadsRows = false;
 

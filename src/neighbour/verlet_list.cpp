@@ -9,8 +9,8 @@ namespace dstmd {
 void VerletList::resize(std::size_t n) {
   n_ = n;
   const std::size_t np = padded_size(n);
-  // Sized here (only growth beyond the old size is written), zeroed below over the threads:
-  // a rebuild of N = 16384 spent ~0.1 ms, a tenth of its serial time, in these fills.
+  // Sized here (only growth beyond the old size is written); zeroed below over the threads,
+  // since serial fills were a large share of the rebuild's serial time.
   reserve_with_headroom(i, np);
   reserve_with_headroom(j, np);
   reserve_with_headroom(shift, np);

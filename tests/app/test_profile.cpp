@@ -35,12 +35,7 @@ InputError parse_error(const std::string& text, const std::vector<std::string>& 
   return InputError("", 0, "", "none");
 }
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::read_file;
 
 const std::string kMinimal = "[system]\nn = 64\n";
 

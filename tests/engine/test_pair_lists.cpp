@@ -41,36 +41,9 @@ Simulation sheared(double near_skin) {
   return Simulation(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, rate, 0.05), s);
 }
 
-bool same_bits(const aligned_vector<double>& a, const aligned_vector<double>& b, std::size_t n) {
-  return a.size() >= n && b.size() >= n && std::memcmp(a.data(), b.data(), n * sizeof(double)) == 0;
-}
-
-void expect_same_list(const VerletList& l, const VerletList& m) {
-  ASSERT_EQ(l.size(), m.size());
-  const std::size_t np = l.size();
-  EXPECT_EQ(std::memcmp(l.i.data(), m.i.data(), np * sizeof(std::int32_t)), 0);
-  EXPECT_EQ(std::memcmp(l.j.data(), m.j.data(), np * sizeof(std::int32_t)), 0);
-  EXPECT_EQ(std::memcmp(l.shift.data(), m.shift.data(), np), 0);
-  EXPECT_TRUE(same_bits(l.history_x, m.history_x, np)) << "history_x";
-  EXPECT_TRUE(same_bits(l.history_y, m.history_y, np)) << "history_y";
-  EXPECT_TRUE(same_bits(l.force_x, m.force_x, np)) << "force_x";
-  EXPECT_TRUE(same_bits(l.force_y, m.force_y, np)) << "force_y";
-  EXPECT_TRUE(same_bits(l.torque_unit, m.torque_unit, np)) << "torque_unit";
-}
-
-void expect_same_particles(const Particles& p, const Particles& q) {
-  ASSERT_EQ(p.size(), q.size());
-  const std::size_t n = p.size();
-  for (const auto& [name, u, w] : {std::tuple{"x", &p.x, &q.x},
-                                   {"y", &p.y, &q.y},
-                                   {"vx", &p.vx, &q.vx},
-                                   {"vy", &p.vy, &q.vy},
-                                   {"omega", &p.omega, &q.omega},
-                                   {"fx", &p.fx, &q.fx},
-                                   {"fy", &p.fy, &q.fy},
-                                   {"torque", &p.torque, &q.torque}})
-    EXPECT_TRUE(same_bits(*u, *w, n)) << name;
-}
+using test::expect_same_dynamics;
+using test::expect_same_list;
+using test::same_bits;
 
 /// Counts contacts (a hook that does not observe in the kernel).
 struct CountingHook {
@@ -96,7 +69,7 @@ TEST(PairLists, FullListIsTheUnprunedListAfterEveryStep) {
   }
   EXPECT_GT(behind, 100) << "the kernels ran on the near list";
   EXPECT_GT(pruned.near_list().prunes(), 1);
-  expect_same_particles(whole.particles(), pruned.particles());
+  expect_same_dynamics(whole.particles(), pruned.particles());
 }
 
 TEST(PairLists, ConstAccessorsChangeNothingAndRefuseAListThatIsBehind) {
@@ -124,7 +97,7 @@ TEST(PairLists, ConstAccessorsChangeNothingAndRefuseAListThatIsBehind) {
   whole.run(60);
   pruned.run(60);
   expect_same_list(pruned.verlet_list(), whole.verlet_list());
-  expect_same_particles(whole.particles(), pruned.particles());
+  expect_same_dynamics(whole.particles(), pruned.particles());
 }
 
 TEST(PairLists, AfterASampledStepTheConstListIsCurrent) {
@@ -157,7 +130,7 @@ TEST(PairLists, MutableParticlesAndMutableListKeepTheTrajectory) {
   whole.run(70);
   pruned.run(70);
   expect_same_list(pruned.verlet_list(), whole.verlet_list());
-  expect_same_particles(whole.particles(), pruned.particles());
+  expect_same_dynamics(whole.particles(), pruned.particles());
   // Mutable list access: current histories and records, then regrouped and re-pruned.
   ASSERT_TRUE(pruned.near_list().active());
   VerletList& list = pruned.mutable_verlet_list();
@@ -166,7 +139,7 @@ TEST(PairLists, MutableParticlesAndMutableListKeepTheTrajectory) {
   whole.run(70);
   pruned.run(70);
   expect_same_list(pruned.verlet_list(), whole.verlet_list());
-  expect_same_particles(whole.particles(), pruned.particles());
+  expect_same_dynamics(whole.particles(), pruned.particles());
   EXPECT_TRUE(pruned.near_list().active());
 }
 
@@ -183,7 +156,7 @@ TEST(PairLists, RestoreFromAPrunedStateContinuesTheUnprunedRun) {
   EXPECT_TRUE(resumed.pair_lists().verlet_list_current());
   resumed.run(90);
   expect_same_list(resumed.verlet_list(), whole.verlet_list());
-  expect_same_particles(whole.particles(), resumed.particles());
+  expect_same_dynamics(whole.particles(), resumed.particles());
 }
 
 // --- one dispatch place ---------------------------------------------------------------------

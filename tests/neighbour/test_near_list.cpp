@@ -39,37 +39,14 @@ Simulation sheared(double near_skin, std::int64_t min_lifetime = 0, double rate 
   return Simulation(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, rate, 0.05), s);
 }
 
-bool same_bits(const aligned_vector<double>& a, const aligned_vector<double>& b, std::size_t n) {
-  return a.size() >= n && b.size() >= n && std::memcmp(a.data(), b.data(), n * sizeof(double)) == 0;
-}
+using test::same_bits;
 
 /// Particles (in memory order: both runs sort the same way) and the Verlet list's pairs,
 /// histories and records, bit for bit (non-const: verlet_list() brings the near list's
 /// histories and records over).
 void expect_bitwise_equal(Simulation& a, Simulation& b) {
-  const Particles &p = a.particles(), &q = b.particles();
-  ASSERT_EQ(p.size(), q.size());
-  const std::size_t n = p.size();
-  for (const auto& [name, u, w] : {std::tuple{"x", &p.x, &q.x},
-                                   {"y", &p.y, &q.y},
-                                   {"vx", &p.vx, &q.vx},
-                                   {"vy", &p.vy, &q.vy},
-                                   {"omega", &p.omega, &q.omega},
-                                   {"fx", &p.fx, &q.fx},
-                                   {"fy", &p.fy, &q.fy},
-                                   {"torque", &p.torque, &q.torque}})
-    EXPECT_TRUE(same_bits(*u, *w, n)) << name;
-  const VerletList &l = a.verlet_list(), &m = b.verlet_list();
-  ASSERT_EQ(l.size(), m.size());
-  const std::size_t np = l.size();
-  EXPECT_EQ(std::memcmp(l.i.data(), m.i.data(), np * sizeof(std::int32_t)), 0);
-  EXPECT_EQ(std::memcmp(l.j.data(), m.j.data(), np * sizeof(std::int32_t)), 0);
-  for (const auto& [name, u, w] : {std::tuple{"history_x", &l.history_x, &m.history_x},
-                                   {"history_y", &l.history_y, &m.history_y},
-                                   {"force_x", &l.force_x, &m.force_x},
-                                   {"force_y", &l.force_y, &m.force_y},
-                                   {"torque_unit", &l.torque_unit, &m.torque_unit}})
-    EXPECT_TRUE(same_bits(*u, *w, np)) << name;
+  test::expect_same_dynamics(a.particles(), b.particles());
+  test::expect_same_list(a.verlet_list(), b.verlet_list());
 }
 
 TEST(NearList, PrunedRunsAreBitwiseTheUnprunedRun) {

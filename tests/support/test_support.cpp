@@ -4,10 +4,55 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <tuple>
+
+#include <gtest/gtest.h>
 #include <filesystem>
 #include <unistd.h>
 
 namespace dstmd::test {
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+bool same_bits(const aligned_vector<double>& a, const aligned_vector<double>& b, std::size_t n) {
+  return a.size() >= n && b.size() >= n && std::memcmp(a.data(), b.data(), n * sizeof(double)) == 0;
+}
+
+void expect_same_dynamics(const Particles& p, const Particles& q) {
+  ASSERT_EQ(p.size(), q.size());
+  const std::size_t n = p.size();
+  for (const auto& [name, u, w] : {std::tuple{"x", &p.x, &q.x},
+                                   {"y", &p.y, &q.y},
+                                   {"vx", &p.vx, &q.vx},
+                                   {"vy", &p.vy, &q.vy},
+                                   {"omega", &p.omega, &q.omega},
+                                   {"fx", &p.fx, &q.fx},
+                                   {"fy", &p.fy, &q.fy},
+                                   {"torque", &p.torque, &q.torque}})
+    EXPECT_TRUE(same_bits(*u, *w, n)) << name;
+}
+
+void expect_same_list(const VerletList& l, const VerletList& m) {
+  ASSERT_EQ(l.size(), m.size());
+  const std::size_t np = l.size();
+  EXPECT_EQ(std::memcmp(l.i.data(), m.i.data(), np * sizeof(std::int32_t)), 0);
+  EXPECT_EQ(std::memcmp(l.j.data(), m.j.data(), np * sizeof(std::int32_t)), 0);
+  EXPECT_EQ(std::memcmp(l.shift.data(), m.shift.data(), np), 0);
+  for (const auto& [name, u, w] : {std::tuple{"history_x", &l.history_x, &m.history_x},
+                                   {"history_y", &l.history_y, &m.history_y},
+                                   {"force_x", &l.force_x, &m.force_x},
+                                   {"force_y", &l.force_y, &m.force_y},
+                                   {"torque_unit", &l.torque_unit, &m.torque_unit}})
+    EXPECT_TRUE(same_bits(*u, *w, np)) << name;
+}
 
 std::string source_dir() { return DSTMD_SOURCE_DIR; }
 

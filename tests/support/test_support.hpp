@@ -68,6 +68,16 @@ Scene relaxed_scene(int nx, int ny, double spacing, double v, double w, std::uin
 /// Uniform random disks (overlaps allowed) for geometry-only tests.
 Scene random_scene(std::size_t n, double lx, double ly, std::uint64_t seed);
 
+/// The whole file as bytes ("" if it cannot be read).
+std::string read_file(const std::string& path);
+
+/// The first n values of a and b are the same bits.
+bool same_bits(const aligned_vector<double>& a, const aligned_vector<double>& b, std::size_t n);
+/// Positions, velocities, spins, forces and torques bit for bit (a gtest failure per array).
+void expect_same_dynamics(const Particles& p, const Particles& q);
+/// The pairs, shifts, histories and force records of two lists bit for bit.
+void expect_same_list(const VerletList& l, const VerletList& m);
+
 /// Reverse the storage order of the list's pairs (every per-pair array, the incident
 /// entries follow; owner_start is left stale): the same list, no longer grouped by owner.
 void reverse_pair_order(VerletList& list);

@@ -1,9 +1,8 @@
 // Load balance of the streamed step between threads (ARCHITECTURE.md, "Streamed run").
 //
-// The cores of a shared machine do not run equally fast. On this project's 2-vCPU host
-// one vCPU ran the same single-threaded run 25-35 % slower than the other for minutes at a
-// time, and which one it was changed (bench/RESULTS.md section 10); with the chunks split
-// evenly, the fast thread then waited at the step's barrier for a fifth of the step.
+// The cores of a shared machine do not run equally fast, for minutes at a time, and which
+// one is slow changes (bench/RESULTS.md section 10); with the chunks split evenly, the
+// fast thread would wait at the step's barrier.
 // Which thread integrates which particles changes no result (every particle gets the same
 // operations in the same order whichever thread runs it, stream_schedule.hpp), so the
 // split can follow the threads' measured speed: every kPeriod steps the balancer moves
