@@ -260,16 +260,18 @@ StripProfileWriter::~StripProfileWriter() {
 }
 
 void StripProfileWriter::write(const StripProfile& s) {
+  // x + 0.0 is +0 for x = -0: no "-0" in the files (a sum of zeros can carry the sign).
+  const auto z = [](double x) { return x + 0.0; };
   for (int k = 0; k < s.strips; ++k) {
     std::fprintf(f_, "%lld,%.17g,%.17g,%.17g,%d,%.17g,%.17g", static_cast<long long>(s.step),
-                 s.time, s.strain, s.boundary_displacement, k, s.y_centre[k], s.width);
+                 z(s.time), z(s.strain), z(s.boundary_displacement), k, s.y_centre[k], s.width);
     const Tensor2* tensors[] = {&s.stress_normal[k], &s.stress_tangential[k]};
     for (const Tensor2* t : tensors)
-      std::fprintf(f_, ",%.17g,%.17g,%.17g,%.17g", t->xx, t->xy, t->yx, t->yy);
-    std::fprintf(f_, ",%.17g", s.couple_stress[k]);
+      std::fprintf(f_, ",%.17g,%.17g,%.17g,%.17g", z(t->xx), z(t->xy), z(t->yx), z(t->yy));
+    std::fprintf(f_, ",%.17g", z(s.couple_stress[k]));
     const Tensor2& kin = s.stress_kinetic[k];
-    std::fprintf(f_, ",%.17g,%.17g,%.17g,%.17g", kin.xx, kin.xy, kin.yx, kin.yy);
-    std::fprintf(f_, ",%.17g,%lld,%lld", s.contact_weight[k],
+    std::fprintf(f_, ",%.17g,%.17g,%.17g,%.17g", z(kin.xx), z(kin.xy), z(kin.yx), z(kin.yy));
+    std::fprintf(f_, ",%.17g,%lld,%lld", z(s.contact_weight[k]),
                  static_cast<long long>(s.contacts_touching[k]),
                  static_cast<long long>(s.particles[k]));
     const double v[] = {s.mass[k],
@@ -281,7 +283,7 @@ void StripProfileWriter::write(const StripProfile& s) {
                         s.power_tangential_least_squares[k],
                         s.power_normal_central[k],
                         s.power_tangential_central[k]};
-    for (double x : v) std::fprintf(f_, ",%.17g", x);
+    for (double x : v) std::fprintf(f_, ",%.17g", z(x));
     std::fputc('\n', f_);
   }
 }

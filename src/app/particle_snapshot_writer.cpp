@@ -58,15 +58,17 @@ void ParticleSnapshotWriter::write(const Particles& p, const LeesEdwardsBox& box
   std::iota(order_.begin(), order_.end(), std::size_t{0});
   std::sort(order_.begin(), order_.end(),
             [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+  const auto z = [](double x) { return x + 0.0; };  // no "-0" in the file
   std::fprintf(f_,
                "%s%lld time %.17g strain %.17g boundary_displacement %.17g box %.17g %.17g "
                "offset %.17g\n",
-               kFramePrefix, static_cast<long long>(s.step), s.time, s.strain,
-               s.boundary_displacement, box.lx(), box.ly(), box.offset(s.step));
+               kFramePrefix, static_cast<long long>(s.step), z(s.time), z(s.strain),
+               z(s.boundary_displacement), box.lx(), box.ly(), z(box.offset(s.step)));
   for (const std::size_t a : order_)
     std::fprintf(f_, "%lld %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %d\n",
-                 static_cast<long long>(p.id[a]), static_cast<int>(p.type[a]), p.radius[a], p.x[a],
-                 p.y[a], p.vx[a], p.vy[a], p.omega[a], p.torque[a], s.shear_stress[a],
+                 static_cast<long long>(p.id[a]), static_cast<int>(p.type[a]), p.radius[a],
+                 z(p.x[a]), z(p.y[a]), z(p.vx[a]), z(p.vy[a]), z(p.omega[a]), z(p.torque[a]),
+                 z(s.shear_stress[a]),
                  static_cast<int>(s.contacts[a]));
 }
 
