@@ -26,6 +26,7 @@
 #include <dstmd/app/run_loop.hpp>
 #include <dstmd/app/sinks.hpp>
 #include <dstmd/core/input_error.hpp>
+#include <dstmd/engine/network_stability.hpp>
 #include <dstmd/engine/simulation.hpp>
 #include <dstmd/engine/time_step_stability.hpp>
 #include <dstmd/io/checkpoint.hpp>
@@ -64,6 +65,33 @@ void require_stable_dt(const RunProfile& p, const ContactStability& s,
                        const std::string& stage = "") {
   if (!(p.dt < s.dt_limit()))
     throw profile_error(p, "integrate.dt", stage + unstable_time_step_message(s, p.dt));
+}
+
+/// integrate.dt is refused at or above this fraction of the contact network's limit
+/// (network_stability.hpp): the estimate already carries a 5 % safety factor, and the
+/// network changes under shear (contacts open and close), so the refusal keeps a margin for
+/// a network stiffer than the initial one. The paper's dt = 0.05 is ~t_c / 60, far below.
+constexpr double kNetworkDtMargin = 0.9;
+
+/// integrate.dt must be below kNetworkDtMargin x the limit of the stiffest mode of the
+/// initial contact network; found on a copy (nothing of sim changes, nothing is written).
+void require_stable_network_dt(const RunProfile& p, const NetworkStability& net,
+                               const ContactStability& one) {
+  const double limit = kNetworkDtMargin * net.dt_limit();
+  if (p.dt < limit) return;
+  throw profile_error(
+      p, "integrate.dt",
+      fmt::format("dt = {:g} is not below {:.4g} = {:g} x {:.4g}, the velocity-Verlet stability "
+                  "limit of the stiffest mode of the initial contact network ({} contacts; "
+                  "w^2 = {:.4g}, damping rate {:.4g}; with a {:g} % safety factor on the power "
+                  "iteration's estimate), although below {:.4g}, the limit of one contact "
+                  "between the two lightest particles: a particle pressed by several neighbours "
+                  "oscillates faster than one contact, and the run would boil or blow up. The "
+                  "contact lasts t_c = {:.4g} (dt = t_c / {:.3g}); reduce integrate.dt",
+                  p.dt, limit, kNetworkDtMargin, net.dt_limit(), net.contacts,
+                  net.limiting.omega_squared, net.limiting.damping_rate,
+                  100.0 * (NetworkStability::kEstimateSafety - 1.0), one.dt_limit(),
+                  one.normal.contact_time(), one.normal.contact_time() / p.dt));
 }
 
 /// The state a fresh run starts from.
@@ -196,7 +224,7 @@ StartingPoint resume_point(const RunProfile& p) {
 }
 
 void log_scene(std::ostream& log, const RunProfile& p, const Simulation& sim, const Stage& stage,
-               const std::string& description) {
+               const std::string& description, const NetworkStability& net) {
   const LeesEdwardsBox& box = sim.box();
   log << fmt::format("initial state: {}\n", description);
   log << fmt::format(
@@ -215,6 +243,13 @@ void log_scene(std::ostream& log, const RunProfile& p, const Simulation& sim, co
       "dt < {:.4g} ({} mode)\n",
       stab.normal.contact_time(), stab.normal.contact_time() / box.dt(), stab.dt_limit(),
       stab.limiting_mode());
+  log << fmt::format(
+      "contact network: {} contacts, stiffest mode w^2 = {:.4g} (one contact {:.4g}), "
+      "velocity-Verlet limit dt < {:.4g} (power iteration, {} iterations{}); refused at "
+      "dt >= {:.4g}\n",
+      net.contacts, net.stiffest.omega_squared,
+      std::fmax(stab.normal.omega_squared, stab.tangential.omega_squared), net.dt_limit(),
+      net.iterations, net.converged ? "" : ", not converged", kNetworkDtMargin * net.dt_limit());
   for (const auto& s : stage.sinks())
     log << fmt::format("output {}: {}\n", s->file_key(), s->path());
   log.flush();
@@ -359,7 +394,10 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
   Simulation& sim = *start.sim;
   Stage stage(start.first_step, start.first_step + p.steps, std::move(sinks));
   if (options.resume) stage.prepare_resume(sim, sim.step_count(), error);
-  if (options.log) log_scene(*options.log, p, sim, stage, start.description);
+  const ContactStability one = lightest_contact_stability(sim.particles(), p.law, p.inertia, 0.0);
+  const NetworkStability net = probe_network_stability(sim);
+  require_stable_network_dt(p, net, one);
+  if (options.log) log_scene(*options.log, p, sim, stage, start.description, net);
 
   // Nothing before this point has written anything.
   stage.open(sim, mode);

@@ -19,9 +19,13 @@
 // positive semi-definite matrix increase monotonically towards the top eigenvalue, so the
 // estimate is from below; dt_limit() takes w^2 and g times kEstimateSafety. The mode's
 // damping rate is the Rayleigh quotient g = v^T C~ v / v^T v with the same vector (exact
-// when C is proportional to K contact by contact, as for the paper's law with
-// gamma_n / kn = gamma_t / kt; otherwise g lies between the extremes of gn_c / kn and gt_c / kt
-// times w^2). The one-contact limit (time_step_stability.hpp) is the case of one pair.
+// when C is proportional to K contact by contact, e.g. equal masses with gamma_n / kn =
+// gamma_t / kt; otherwise g lies between the extremes of gn_c / kn and gt_c / kt times w^2).
+// Where damping is not proportional (the paper's law has gamma_t / kt = 2 gamma_n / kn) a
+// less stiff, more damped mode can limit dt first: the limiting mode is the top mode of
+// M^-1/2 (dt^2 K + 2 dt C) M^-1/2 (every mode's w^2 dt^2 + 2 g dt at once), with dt iterated
+// to that mode's own limit (a few rounds, warm-started). The one-contact limit
+// (time_step_stability.hpp) is the case of one pair.
 #pragma once
 
 #include <cstddef>
@@ -38,7 +42,7 @@ class Simulation;
 
 struct NetworkStabilityOptions {
   int min_iterations = 20;
-  int max_iterations = 300;
+  int max_iterations = 1000;
   /// Converged when the Rayleigh quotient rose by less than this fraction over the last
   /// kConvergenceWindow iterations.
   double tolerance = 1e-5;

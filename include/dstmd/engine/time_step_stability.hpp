@@ -19,8 +19,9 @@
 //
 // A contact network is stiffer than one contact: a particle pressed by several neighbours
 // oscillates faster (the alternating mode of a compressed chain has twice the w^2 and g
-// of one contact), so dt below the one-contact limit is necessary, not sufficient. Runs
-// that blow up below it are caught at run time (NumericalInstability).
+// of one contact), so dt below the one-contact limit is necessary, not sufficient:
+// network_stability.hpp gives the limit of a network's stiffest mode. Runs that blow up
+// anyway are caught at run time (NumericalInstability).
 #pragma once
 
 #include <cstdint>
