@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -478,6 +479,7 @@ class Validator {
   }
 
   void check_structure(const Value& doc);
+  void check_numbers(const Value& v, const std::string& dotted) const;
   void record_origins(const Value& v, const std::string& dotted);
 
   // Typed readers: `table` may be null (section absent); `fallback` is used when absent.
@@ -490,6 +492,9 @@ class Validator {
                        std::int64_t fallback, std::int64_t lo, std::int64_t hi) const;
   std::int64_t required_integer(const Value* table, const std::string& section,
                                 const std::string& key, std::int64_t lo, std::int64_t hi) const;
+  /// Fails unless [section] key is written (in the file or by --set).
+  void require_key(const Value* table, const std::string& section, const std::string& key,
+                   const std::string& expected) const;
   std::string choice(const Value* table, const std::string& section, const std::string& key,
                      const std::string& fallback, const std::vector<std::string>& options) const;
   std::string required_file(const Value* table, const std::string& section,
@@ -582,6 +587,46 @@ void Validator::check_structure(const Value& doc) {
   fail(*first->at, first->key, first->what);
 }
 
+/// The text of a value as written (toml11 3.7 saturates out-of-range literals: 1e400 reads
+/// as the largest double, 99999999999999999999 as INT64_MAX), or "" if unknown.
+std::string literal_text(const Value& v) {
+  const toml::source_location loc = v.location();
+  const std::string& line = loc.line_str();
+  if (loc.column() < 1 || loc.column() - 1 + loc.region() > line.size()) return "";
+  std::string s = line.substr(loc.column() - 1, loc.region());
+  s.erase(std::remove(s.begin(), s.end(), '_'), s.end());
+  return s;
+}
+
+void Validator::check_numbers(const Value& v, const std::string& dotted) const {
+  // Every number of the profile, in every key: finite, and within the range of its type
+  // as written (no silent saturation).
+  if (v.is_table()) {
+    for (const auto& [k, c] : v.as_table()) check_numbers(c, dotted.empty() ? k : dotted + "." + k);
+  } else if (v.is_array()) {
+    for (const auto& e : v.as_array()) check_numbers(e, dotted);
+  } else if (v.is_floating()) {
+    const std::string text = literal_text(v);
+    errno = 0;
+    const double parsed = text.empty() ? v.as_floating() : std::strtod(text.c_str(), nullptr);
+    const bool overflow = errno == ERANGE && std::fabs(parsed) > 1.0;
+    if (!std::isfinite(v.as_floating()) || overflow)
+      fail(v, dotted,
+           "expected a finite number, got " +
+               (overflow ? "'" + text + "', beyond the range of a double (about 1.8e308)"
+                         : describe(v)));
+  } else if (v.is_integer()) {
+    const std::string text = literal_text(v);
+    const bool decimal = !text.empty() && text.find_first_of("xob") == std::string::npos;
+    errno = 0;
+    if (decimal) std::strtoll(text.c_str(), nullptr, 10);
+    if (decimal && errno == ERANGE)
+      fail(v, dotted,
+           "integer '" + text + "' is beyond the range of a 64-bit integer (|n| <= " +
+               std::to_string(std::numeric_limits<std::int64_t>::max()) + ")");
+  }
+}
+
 void Validator::record_origins(const Value& v, const std::string& dotted) {
   if (!dotted.empty()) out_.origins[dotted] = origin(v);
   if (v.is_table())
@@ -667,6 +712,15 @@ std::int64_t Validator::required_integer(const Value* table, const std::string& 
          "missing key '" + key + "' in [" + section + "] (an integer >= " + std::to_string(lo) +
              ")");
   return as_integer(*v, section + "." + key, lo, hi);
+}
+
+void Validator::require_key(const Value* table, const std::string& section,
+                            const std::string& key, const std::string& expected) const {
+  if (get(table, section, key)) return;
+  const std::string what = "missing key '" + key + "' in [" + section + "] (" + expected +
+                           "); it has no default, write it explicitly";
+  if (table) fail(*table, section + "." + key, what);
+  throw InputError(name_, 0, section + "." + key, what);
 }
 
 std::string Validator::choice(const Value* table, const std::string& section,
@@ -867,6 +921,7 @@ void Validator::check_distinct_files() {
 
 void Validator::run(const Value& doc) {
   check_structure(doc);
+  check_numbers(doc, "");
   record_origins(doc, "");
   read_system(doc);
   read_contact(doc);
@@ -883,6 +938,8 @@ void Validator::run(const Value& doc) {
     fail(*get(integ, "integrate", "kernel"), "integrate.kernel",
          std::string("this CPU cannot run the ") + isa_name(out_.kernel) +
              " kernel (use \"auto\")");
+  // Written explicitly (0 allowed): a forgotten rate must not run an unsheared box.
+  require_key(lookup(doc, "shear"), "shear", "rate", "a finite number; 0 for no shear");
   out_.rate = number(lookup(doc, "shear"), "shear", "rate", out_.rate, kAnyFinite);
   const Value* nb = lookup(doc, "neighbour");
   out_.skin = number(nb, "neighbour", "skin", out_.skin, kPositive);
@@ -898,6 +955,8 @@ void Validator::run(const Value& doc) {
   out_.sort_every = static_cast<int>(
       integer(nb, "neighbour", "sort_every", out_.sort_every, 0, std::numeric_limits<int>::max()));
   const Value* run = lookup(doc, "run");
+  // Written explicitly: a forgotten steps must not run 0 steps.
+  require_key(run, "run", "steps", "an integer >= 0");
   out_.steps =
       integer(run, "run", "steps", out_.steps, 0, std::numeric_limits<std::int64_t>::max());
   out_.threads = static_cast<int>(

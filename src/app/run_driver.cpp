@@ -17,6 +17,7 @@
 //   (outputs included) and extrapolated; no steps are run twice.
 #include <fmt/format.h>
 #include <omp.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -66,6 +67,54 @@ void require_stable_dt(const RunProfile& p, const ContactStability& s,
     throw profile_error(p, "integrate.dt", stage + unstable_time_step_message(s, p.dt));
 }
 
+/// Steps are counted in int64 but checkpoints store them as doubles: the run's last step
+/// must stay within +-2^53 (exact), and first + steps must not overflow.
+constexpr std::int64_t kMaxStep = std::int64_t{1} << 53;
+
+std::int64_t checked_last_step(const RunProfile& p, std::int64_t first, const std::string& from) {
+  if (first < -kMaxStep || first > kMaxStep || p.steps > kMaxStep - first)
+    throw profile_error(p, "run.steps",
+                        fmt::format("the run would end at step {} + {} (first step from {}), "
+                                    "beyond the step range +-2^53 = {} of checkpoints",
+                                    first, p.steps, from, kMaxStep));
+  return first + p.steps;
+}
+
+/// The memory of a generated packing, refused before it is allocated: about 1.06 kB per
+/// particle measured (maximum resident set at N = 4000 and 32000: particles, pair lists,
+/// history map, cell grid, packing preparation), rounded up.
+constexpr double kBytesPerParticle = 1200.0;
+
+void require_memory_for(const RunProfile& p, std::int64_t n) {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page <= 0) return;  // unknown: let the allocation decide
+  const double physical = static_cast<double>(pages) * static_cast<double>(page);
+  const double estimate = kBytesPerParticle * static_cast<double>(n);
+  if (estimate > physical)
+    throw profile_error(p, "system.n",
+                        fmt::format("a packing of {} disks needs about {:.3g} GB (about {:g} "
+                                    "bytes per disk), more than the {:.3g} GB of physical memory "
+                                    "of this machine",
+                                    n, estimate / 1e9, kBytesPerParticle, physical / 1e9));
+}
+
+/// The data file's box must be wider than the largest neighbour cutoff 2 R_max + skin in
+/// both directions: the neighbour search sees no self-images (cell_grid.hpp), the
+/// generated packing requires the same (packing.cpp).
+void require_box_wider_than_cutoff(const RunProfile& p, const LammpsData& d) {
+  double r_max = 0.0;
+  for (std::size_t k = 0; k < d.particles.size(); ++k)
+    r_max = std::max(r_max, d.particles.radius[k]);
+  const double cutoff = 2.0 * r_max + p.skin;
+  if (!(std::min(d.lx, d.ly) > cutoff))
+    throw profile_error(p, "system.lammps_data",
+                        fmt::format("data file '{}': box {:g} x {:g} is not wider than the "
+                                    "largest neighbour cutoff 2 R_max + neighbour.skin = {:g} "
+                                    "(R_max = {:g}, skin = {:g}); a disk would meet its own "
+                                    "image: give a larger box",
+                                    *p.lammps_data, d.lx, d.ly, cutoff, r_max, p.skin));
+}
+
 /// The state a fresh run starts from.
 struct InitialState {
   Particles particles;
@@ -92,6 +141,8 @@ InitialState initial_state(const RunProfile& p, std::ostream* log) {
     if (d.particles.size() < 2)
       throw profile_error(p, "system.lammps_data",
                           "data file '" + path + "' has fewer than 2 atoms");
+    require_box_wider_than_cutoff(p, d);
+    checked_last_step(p, d.timestep, "the data file's timestep");
     require_stable_dt(p, lightest_contact_stability(d.particles, p.law, p.inertia, 0.0));
     s.box = LeesEdwardsBox(d.lx, d.ly, p.rate, p.dt, d.tilt, d.timestep);
     s.step = d.timestep;
@@ -100,6 +151,7 @@ InitialState initial_state(const RunProfile& p, std::ostream* log) {
     return s;
   }
   const PackingSpec& spec = *p.packing;
+  require_memory_for(p, spec.n);
   // The lightest disks are the small ones. The preparation's drag adds to the normal
   // mode's damping: checked too, so that the preparation cannot blow up where the run
   // would not.
@@ -116,7 +168,13 @@ InitialState initial_state(const RunProfile& p, std::ostream* log) {
          << std::endl;
   }
   const auto t0 = Clock::now();
-  Packing pk = prepare_packing(spec, p.law, p.dt, p.inertia);
+  Packing pk;
+  try {
+    pk = prepare_packing(spec, p.law, p.dt, p.inertia);
+  } catch (const std::invalid_argument& e) {
+    // A packing that cannot be made from these keys (too few disks for the cutoff).
+    throw profile_error(p, "system", e.what());
+  }
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   for (std::size_t a = 0; a < pk.particles.size(); ++a)
     pk.particles.vx[a] += p.rate * pk.particles.y[a];
@@ -181,6 +239,7 @@ StartingPoint resume_point(const RunProfile& p) {
   StartingPoint start;
   start.first_step = content.box.origin_step();
   const std::int64_t ckpt_step = content.snapshot.step;
+  checked_last_step(p, start.first_step, "the checkpoint");
   if (ckpt_step > start.first_step + p.steps)
     throw profile_error(
         p, "run.steps",
@@ -357,7 +416,8 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
   if (p.threads > 0) omp_set_num_threads(p.threads);
   StartingPoint start = options.resume ? resume_point(p) : fresh_start(p, options.log);
   Simulation& sim = *start.sim;
-  Stage stage(start.first_step, start.first_step + p.steps, std::move(sinks));
+  Stage stage(start.first_step, checked_last_step(p, start.first_step, "the start"),
+              std::move(sinks));
   if (options.resume) stage.prepare_resume(sim, sim.step_count(), error);
   if (options.log) log_scene(*options.log, p, sim, stage, start.description);
 

@@ -2,6 +2,7 @@
 #include <dstmd/io/lammps_data.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -15,6 +16,7 @@
 
 #include <dstmd/core/input_error.hpp>
 #include <dstmd/neighbour/tangential_history_map.hpp>
+#include "deep_overlap.hpp"
 
 namespace dstmd {
 
@@ -314,7 +316,15 @@ AtomRecord parse_atom(const Parser& ps, const Line& l, const Header& h) {
 /// LAMMPS's read_data maps an atom that lies outside the periodic box into it without
 /// touching its velocity (Domain::remap). Do the same in y, so that LAMMPS and dstmd start
 /// from the same state; x is left as given (the engine wraps it, no velocity jump in x).
-void remap_like_read_data(const Parser& ps, AtomRecord& a, double ly, double tilt) {
+void remap_like_read_data(const Parser& ps, AtomRecord& a, double lx, double ly, double tilt) {
+  // x may lie up to one box length outside as y may (the engine wraps it at its first
+  // list build); farther out it is not a periodic image but a broken file.
+  if (a.x < -lx || a.x >= 2.0 * lx)
+    ps.fail(a.line, "atom " + std::to_string(a.id) +
+                        " lies more than one box length outside "
+                        "the box in x (x - xlo = " +
+                        std::to_string(a.x) + ", Lx = " + std::to_string(lx) +
+                        "); atoms must lie within [xlo - Lx, xhi + Lx)");
   if (a.y < -ly || a.y >= 2.0 * ly)
     ps.fail(a.line, "atom " + std::to_string(a.id) +
                         " lies more than one box length outside "
@@ -330,8 +340,32 @@ void remap_like_read_data(const Parser& ps, AtomRecord& a, double ly, double til
   }
 }
 
+/// Coincident or nearly coincident centres (deep_overlap.hpp): refused with both atoms.
+void refuse_deep_overlaps(const Parser& ps, const LammpsData& d, const std::vector<int>& lines) {
+  const Particles& p = d.particles;
+  const auto pair = find_deep_overlap(p, d.lx, d.ly, d.tilt, kDeepOverlapFraction);
+  if (!pair) return;
+  const auto [i, j] = *pair;
+  char distance[64], sum[64];
+  double dy = p.y[i] - p.y[j];
+  const double ky = std::round(dy / d.ly);
+  dy -= ky * d.ly;
+  double dx = p.x[i] - p.x[j] - ky * d.tilt;
+  dx -= d.lx * std::round(dx / d.lx);
+  std::snprintf(distance, sizeof distance, "%.6g", std::sqrt(dx * dx + dy * dy));
+  std::snprintf(sum, sizeof sum, "%.6g", p.radius[i] + p.radius[j]);
+  ps.fail(lines[j], "atoms " + std::to_string(p.id[i]) + " (line " + std::to_string(lines[i]) +
+                        ") and " + std::to_string(p.id[j]) + " (line " +
+                        std::to_string(lines[j]) + ") have centres " + distance +
+                        " apart, less than half their radii sum " + sum +
+                        ": coincident or nearly coincident disks, where the contact law has no "
+                        "meaning (a compressed or sheared packing overlaps by at most about a "
+                        "tenth of the radii sum)");
+}
+
 void fill_atoms(const Parser& ps, const std::vector<const Line*>& rows, const Header& h,
                 LammpsData& d, std::unordered_map<std::int64_t, std::size_t>& index) {
+  std::vector<int> lines(rows.size());
   Particles& p = d.particles;
   p.resize(rows.size());
   d.image_x.assign(rows.size(), 0);
@@ -345,7 +379,8 @@ void fill_atoms(const Parser& ps, const std::vector<const Line*>& rows, const He
                           std::to_string(it->second) + ")");
     a.x -= d.xlo;
     a.y -= d.ylo;
-    remap_like_read_data(ps, a, d.ly, d.tilt);
+    remap_like_read_data(ps, a, d.lx, d.ly, d.tilt);
+    lines[k] = a.line;
     index[a.id] = k;
     p.id[k] = a.id;
     p.type[k] = a.type;
@@ -356,6 +391,7 @@ void fill_atoms(const Parser& ps, const std::vector<const Line*>& rows, const He
     d.image_x[k] = a.ix;
     d.image_y[k] = a.iy;
   }
+  refuse_deep_overlaps(ps, d, lines);
 }
 
 void fill_velocities(const Parser& ps, const std::vector<const Line*>& rows,
@@ -383,13 +419,27 @@ void fill_velocities(const Parser& ps, const std::vector<const Line*>& rows,
   }
 }
 
-std::int64_t timestep_from_title(const std::string& title) {
+std::int64_t timestep_from_title(const Parser& ps, const std::string& title) {
   // LAMMPS write_data: "LAMMPS data file via write_data, version ..., timestep = N".
   const auto at = title.find("timestep =");
   if (at == std::string::npos) return 0;
-  std::istringstream in(title.substr(at + 10));
+  const std::string rest = title.substr(at + 10);
+  std::istringstream in(rest);
   std::int64_t n = 0;
-  return (in >> n) ? n : 0;
+  if (in >> n) {
+    // Checkpoints hold steps as doubles: the run must stay within +-2^53.
+    constexpr std::int64_t kMaxStep = std::int64_t{1} << 53;
+    if (n < -kMaxStep || n > kMaxStep)
+      ps.fail(1, "timestep " + std::to_string(n) + " in the title is beyond +-2^53 = " +
+                     std::to_string(kMaxStep) + ", the step range of a run");
+    return n;
+  }
+  // Digits that do not fit in 64 bits (the stream saturates and fails).
+  const std::size_t digit = rest.find_first_not_of(" \t");
+  if (digit != std::string::npos && (std::isdigit(static_cast<unsigned char>(rest[digit])) ||
+                                     rest[digit] == '-' || rest[digit] == '+'))
+    ps.fail(1, "timestep in the title is beyond the range of a 64-bit integer");
+  return 0;
 }
 
 std::vector<Line> read_lines(const std::string& path) {
@@ -409,7 +459,7 @@ LammpsData read_lammps_data(const std::string& path) {
   if (lines.empty()) ps.fail(0, "empty file: expected a LAMMPS data file");
   LammpsData d;
   // The first line is always a title (LAMMPS skips it).
-  d.timestep = timestep_from_title(lines[0].raw);
+  d.timestep = timestep_from_title(ps, lines[0].raw);
   std::size_t pos = 1;
   const Header h = parse_header(ps, lines, pos);
   validate_header(ps, h);
