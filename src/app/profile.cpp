@@ -599,8 +599,8 @@ std::string literal_text(const Value& v) {
 }
 
 void Validator::check_numbers(const Value& v, const std::string& dotted) const {
-  // Every number of the profile, in every key: finite, and within the range of its type
-  // as written (no silent saturation).
+  // Every number of the profile, in every key, within the range of its type as written
+  // (no silent saturation to the largest double or int64).
   if (v.is_table()) {
     for (const auto& [k, c] : v.as_table()) check_numbers(c, dotted.empty() ? k : dotted + "." + k);
   } else if (v.is_array()) {
@@ -610,11 +610,11 @@ void Validator::check_numbers(const Value& v, const std::string& dotted) const {
     errno = 0;
     const double parsed = text.empty() ? v.as_floating() : std::strtod(text.c_str(), nullptr);
     const bool overflow = errno == ERANGE && std::fabs(parsed) > 1.0;
-    if (!std::isfinite(v.as_floating()) || overflow)
+    // (inf and nan as written are refused by each key's reader, with its range.)
+    if (overflow)
       fail(v, dotted,
-           "expected a finite number, got " +
-               (overflow ? "'" + text + "', beyond the range of a double (about 1.8e308)"
-                         : describe(v)));
+           "expected a finite number, got '" + text +
+               "', beyond the range of a double (about 1.8e308)");
   } else if (v.is_integer()) {
     const std::string text = literal_text(v);
     const bool decimal = !text.empty() && text.find_first_of("xob") == std::string::npos;
@@ -908,14 +908,34 @@ void Validator::check_distinct_files() {
   if (out_.particles) files.push_back({"output.particles.file", out_.particles->file});
   if (out_.checkpoint) files.push_back({"output.checkpoint.file", out_.checkpoint->file});
   if (out_.final_data) files.push_back({"output.data.file", *out_.final_data});
+  // The same file under two names (a link, "a/../b") is the same file too: compared by
+  // std::filesystem::equivalent where both exist.
+  const auto same_file = [](const std::string& a, const std::string& b) {
+    if (a == b) return true;
+    std::error_code ec;
+    const bool same = fs::equivalent(a, b, ec);
+    return !ec && same;
+  };
+  const auto where = [&](const std::string& key) {
+    return out_.origins.count(key) ? out_.origins.at(key) : KeyOrigin{name_, 0};
+  };
   for (std::size_t a = 0; a < files.size(); ++a)
     for (std::size_t b = a + 1; b < files.size(); ++b)
-      if (files[a].second == files[b].second) {
-        const KeyOrigin o = out_.origins.count(files[b].first) ? out_.origins.at(files[b].first)
-                                                               : KeyOrigin{name_, 0};
+      if (same_file(files[a].second, files[b].second)) {
+        const KeyOrigin o = where(files[b].first);
         throw InputError(o.file, o.line, files[b].first,
                          "'" + files[b].second + "' is also " + files[a].first +
                              "; every file must be different");
+      }
+  // An output over the profile itself would destroy it (with --overwrite).
+  std::error_code ec;
+  if (fs::is_regular_file(name_, ec))
+    for (const auto& [key, path] : files)
+      if (key != "system.lammps_data" && same_file(name_, path)) {
+        const KeyOrigin o = where(key);
+        throw InputError(o.file, o.line, key,
+                         "'" + path + "' is the profile itself; every output must be a "
+                                      "different file");
       }
 }
 
@@ -938,8 +958,6 @@ void Validator::run(const Value& doc) {
     fail(*get(integ, "integrate", "kernel"), "integrate.kernel",
          std::string("this CPU cannot run the ") + isa_name(out_.kernel) +
              " kernel (use \"auto\")");
-  // Written explicitly (0 allowed): a forgotten rate must not run an unsheared box.
-  require_key(lookup(doc, "shear"), "shear", "rate", "a finite number; 0 for no shear");
   out_.rate = number(lookup(doc, "shear"), "shear", "rate", out_.rate, kAnyFinite);
   const Value* nb = lookup(doc, "neighbour");
   out_.skin = number(nb, "neighbour", "skin", out_.skin, kPositive);
@@ -955,14 +973,16 @@ void Validator::run(const Value& doc) {
   out_.sort_every = static_cast<int>(
       integer(nb, "neighbour", "sort_every", out_.sort_every, 0, std::numeric_limits<int>::max()));
   const Value* run = lookup(doc, "run");
-  // Written explicitly: a forgotten steps must not run 0 steps.
-  require_key(run, "run", "steps", "an integer >= 0");
   out_.steps =
       integer(run, "run", "steps", out_.steps, 0, std::numeric_limits<std::int64_t>::max());
   out_.threads = static_cast<int>(
       integer(run, "run", "threads", out_.threads, 0, std::numeric_limits<int>::max()));
   read_outputs(doc);
   check_distinct_files();
+  // Written explicitly (checked last, so that a wrong value elsewhere is named first): a
+  // forgotten rate must not run an unsheared box, a forgotten steps must not run 0 steps.
+  require_key(lookup(doc, "shear"), "shear", "rate", "a finite number, 0 for no shear");
+  require_key(run, "run", "steps", "an integer >= 0");
 }
 
 /// The validated document as canonical TOML (schema order).

@@ -135,6 +135,7 @@ InitialState initial_state(const RunProfile& p, std::ostream* log) {
     LammpsData d;
     try {
       d = read_lammps_data(path);
+      refuse_deep_overlaps(d, path);
     } catch (const InputError& e) {
       throw profile_error(p, "system.lammps_data", std::string("bad data file: ") + e.what());
     }

@@ -11,6 +11,7 @@
 #include <exception>
 #include <filesystem>
 #include <iostream>
+#include <new>
 #include <string>
 #include <toml.hpp>
 #include <vector>
@@ -106,6 +107,10 @@ int main(int argc, char** argv) {
   } catch (const dstmd::InputError& e) {
     std::cerr << "dstmd: error: " << e.what() << "\n";
     return 2;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "dstmd: error: out of memory: the run needs more memory than this machine "
+                 "gave it (fewer disks, or a machine with more memory)\n";
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "dstmd: error: " << e.what() << "\n";
     return 1;

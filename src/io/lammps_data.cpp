@@ -8,6 +8,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <fcntl.h>
+#include <stdexcept>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -340,9 +344,12 @@ void remap_like_read_data(const Parser& ps, AtomRecord& a, double lx, double ly,
   }
 }
 
-/// Coincident or nearly coincident centres (deep_overlap.hpp): refused with both atoms.
-void refuse_deep_overlaps(const Parser& ps, const LammpsData& d, const std::vector<int>& lines) {
+}  // namespace
+
+void refuse_deep_overlaps(const LammpsData& d, const std::string& path) {
+  const Parser ps(path);
   const Particles& p = d.particles;
+  const auto line = [&](std::size_t k) { return k < d.atom_line.size() ? d.atom_line[k] : 0; };
   const auto pair = find_deep_overlap(p, d.lx, d.ly, d.tilt, kDeepOverlapFraction);
   if (!pair) return;
   const auto [i, j] = *pair;
@@ -354,18 +361,20 @@ void refuse_deep_overlaps(const Parser& ps, const LammpsData& d, const std::vect
   dx -= d.lx * std::round(dx / d.lx);
   std::snprintf(distance, sizeof distance, "%.6g", std::sqrt(dx * dx + dy * dy));
   std::snprintf(sum, sizeof sum, "%.6g", p.radius[i] + p.radius[j]);
-  ps.fail(lines[j], "atoms " + std::to_string(p.id[i]) + " (line " + std::to_string(lines[i]) +
+  ps.fail(line(j), "atoms " + std::to_string(p.id[i]) + " (line " + std::to_string(line(i)) +
                         ") and " + std::to_string(p.id[j]) + " (line " +
-                        std::to_string(lines[j]) + ") have centres " + distance +
+                        std::to_string(line(j)) + ") have centres " + distance +
                         " apart, less than half their radii sum " + sum +
                         ": coincident or nearly coincident disks, where the contact law has no "
                         "meaning (a compressed or sheared packing overlaps by at most about a "
                         "tenth of the radii sum)");
 }
 
+namespace {
+
 void fill_atoms(const Parser& ps, const std::vector<const Line*>& rows, const Header& h,
                 LammpsData& d, std::unordered_map<std::int64_t, std::size_t>& index) {
-  std::vector<int> lines(rows.size());
+  d.atom_line.assign(rows.size(), 0);
   Particles& p = d.particles;
   p.resize(rows.size());
   d.image_x.assign(rows.size(), 0);
@@ -380,7 +389,7 @@ void fill_atoms(const Parser& ps, const std::vector<const Line*>& rows, const He
     a.x -= d.xlo;
     a.y -= d.ylo;
     remap_like_read_data(ps, a, d.lx, d.ly, d.tilt);
-    lines[k] = a.line;
+    d.atom_line[k] = a.line;
     index[a.id] = k;
     p.id[k] = a.id;
     p.type[k] = a.type;
@@ -391,7 +400,6 @@ void fill_atoms(const Parser& ps, const std::vector<const Line*>& rows, const He
     d.image_x[k] = a.ix;
     d.image_y[k] = a.iy;
   }
-  refuse_deep_overlaps(ps, d, lines);
 }
 
 void fill_velocities(const Parser& ps, const std::vector<const Line*>& rows,
@@ -526,15 +534,70 @@ double tilt_within_half_box(double offset, double lx) {
   return t;
 }
 
-std::FILE* open_new_file(const std::string& path, bool overwrite) {
-  // "x" (exclusive create) makes the existence check and the creation one atomic step.
-  std::FILE* f = std::fopen(path.c_str(), overwrite ? "w" : "wx");
-  if (!f) {
-    if (!overwrite && errno == EEXIST)
-      throw InputError(path, 0, "", "output file exists; refusing to overwrite it");
-    throw InputError(path, 0, "", std::string("cannot create: ") + std::strerror(errno));
+[[noreturn]] void write_failure(const std::string& path, const std::string& what, int err) {
+  throw std::runtime_error("cannot write data file " + path + ": " + what +
+                           (err ? std::string(": ") + std::strerror(err) : std::string()));
+}
+
+/// Where the text goes first: a temporary file beside the target, renamed (or, without
+/// overwrite, linked) over it once complete and on disk, so that a failed write (a full
+/// disk) leaves the old file as it was. A target that exists and is not a regular file (a
+/// device: /dev/full, /dev/null) is written in place: it cannot be replaced.
+struct DataFileTarget {
+  std::string path, tmp;
+  bool in_place = false;
+};
+
+DataFileTarget data_file_target(const std::string& path, bool overwrite) {
+  struct stat st {};
+  const bool exists = ::stat(path.c_str(), &st) == 0;
+  if (exists && !overwrite)
+    throw InputError(path, 0, "", "output file exists; refusing to overwrite it");
+  DataFileTarget t;
+  t.path = path;
+  t.in_place = exists && !S_ISREG(st.st_mode);
+  t.tmp = t.in_place ? path : path + ".tmp";
+  return t;
+}
+
+/// Closes f (fsync first unless in place), then moves the temporary file over the target.
+void commit_data_file(std::FILE* f, const DataFileTarget& t, bool overwrite) {
+  int err = std::ferror(f) ? (errno ? errno : EIO) : 0;
+  bool ok = err == 0;
+  if (ok && std::fflush(f) != 0) ok = false, err = errno;
+  if (ok && !t.in_place && ::fsync(::fileno(f)) != 0) ok = false, err = errno;
+  if (std::fclose(f) != 0 && ok) ok = false, err = errno;
+  if (!ok) {
+    if (!t.in_place) std::remove(t.tmp.c_str());
+    write_failure(t.path, t.in_place ? "write failed" : "writing " + t.tmp + " failed", err);
   }
-  return f;
+  if (t.in_place) return;
+  if (overwrite) {
+    if (std::rename(t.tmp.c_str(), t.path.c_str()) != 0) {
+      err = errno;
+      std::remove(t.tmp.c_str());
+      write_failure(t.path, "cannot rename " + t.tmp + " over it", err);
+    }
+  } else {
+    // link() refuses an existing target atomically, as fopen "wx" did.
+    if (::link(t.tmp.c_str(), t.path.c_str()) != 0) {
+      err = errno;
+      std::remove(t.tmp.c_str());
+      if (err == EEXIST)
+        throw InputError(t.path, 0, "", "output file exists; refusing to overwrite it");
+      write_failure(t.path, "cannot link " + t.tmp + " to it", err);
+    }
+    std::remove(t.tmp.c_str());
+  }
+  // Persist the rename (best effort: some file systems refuse fsync on directories).
+  const std::string::size_type slash = t.path.find_last_of('/');
+  const std::string dir =
+      slash == std::string::npos ? "." : (slash == 0 ? "/" : t.path.substr(0, slash));
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (dfd >= 0) {
+    ::fsync(dfd);
+    ::close(dfd);
+  }
 }
 
 }  // namespace
@@ -554,7 +617,9 @@ void write_lammps_data(const std::string& path, const Particles& p, const LeesEd
   const double wrap_offset = offset - box.step_displacement();
   const double vb = box.boundary_velocity();
 
-  std::FILE* f = open_new_file(path, overwrite);
+  const DataFileTarget target = data_file_target(path, overwrite);
+  std::FILE* f = std::fopen(target.tmp.c_str(), "w");
+  if (!f) write_failure(path, "cannot create " + target.tmp, errno);
   std::fprintf(f, "LAMMPS data file written by dstmd, timestep = %lld\n\n",
                static_cast<long long>(timestep));
   std::fprintf(f, "%zu atoms\n%d atom types\n\n", p.size(), types);
@@ -576,9 +641,7 @@ void write_lammps_data(const std::string& path, const Particles& p, const LeesEd
   for (std::size_t a = 0; a < p.size(); ++a)
     std::fprintf(f, "%lld %.17g %.17g 0 0 0 %.17g\n", static_cast<long long>(p.id[a]), vx[a],
                  p.vy[a], p.omega[a]);
-  const bool ok = std::ferror(f) == 0;
-  if (std::fclose(f) != 0 || !ok)
-    throw InputError(path, 0, "", std::string("write failed: ") + std::strerror(errno));
+  commit_data_file(f, target, overwrite);
 }
 
 }  // namespace dstmd

@@ -125,12 +125,15 @@ void DumpWriter::write_frame(std::int64_t timestep, const Particles& p, const Le
     }
     std::fputc('\n', f_);
   }
-  if (std::ferror(f_)) throw InputError(path_, 0, "", "write failed");
+  if (std::ferror(f_))
+    throw std::runtime_error("cannot write dump file " + path_ + ": write failed: " +
+                             std::strerror(errno ? errno : EIO));
 }
 
 void DumpWriter::flush() {
   if (std::fflush(f_) != 0)
-    throw InputError(path_, 0, "", std::string("write failed: ") + std::strerror(errno));
+    throw std::runtime_error("cannot write dump file " + path_ + ": write failed: " +
+                             std::strerror(errno));
 }
 
 // ---------------------------------------------------------------------------------------

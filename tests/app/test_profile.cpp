@@ -20,8 +20,26 @@ namespace fs = std::filesystem;
 
 const std::string kBase = "/runs/base";
 
+/// run.steps and shear.rate have no defaults (a profile must write them): texts that are
+/// about other keys get them as overrides, which leaves their line numbers as they are.
+std::vector<std::string> with_required_keys(const std::string& text,
+                                            std::vector<std::string> sets) {
+  const auto given = [&](const std::string& key, const std::string& section) {
+    for (const auto& s : sets)
+      if (s.rfind(section + "." + key, 0) == 0) return true;
+    const std::size_t at = text.find("[" + section + "]");
+    if (at == std::string::npos) return false;
+    const std::size_t end = text.find("\n[", at + 1);
+    return text.substr(at, end == std::string::npos ? std::string::npos : end - at)
+               .find("\n" + key + " =") != std::string::npos;
+  };
+  if (!given("rate", "shear")) sets.insert(sets.begin(), "shear.rate=0");
+  if (!given("steps", "run")) sets.insert(sets.begin(), "run.steps=0");
+  return sets;
+}
+
 RunProfile parse(const std::string& text, const std::vector<std::string>& sets = {}) {
-  return parse_profile(text, "p.toml", kBase, sets);
+  return parse_profile(text, "p.toml", kBase, with_required_keys(text, sets));
 }
 
 /// The InputError a text raises (fails the test if none).
@@ -391,7 +409,8 @@ TEST(Profile, IllFormedUtf8IsRefusedWithItsLine) {
     EXPECT_NE(std::string(e.what()).find("byte 3 "), std::string::npos) << e.what();
   }
   // Well-formed multi-byte text passes: 2, 3 and 4 bytes (U+00E9, U+20AC, U+1F600).
-  const RunProfile p = parse_profile("# \xC3\xA9 \xE2\x82\xAC \xF0\x9F\x98\x80\n[system]\nn = 64\n",
+  const RunProfile p = parse_profile("# \xC3\xA9 \xE2\x82\xAC \xF0\x9F\x98\x80\n[system]\nn = 64\n"
+                                     "[shear]\nrate = 0\n[run]\nsteps = 0\n",
                                      "p.toml", ".");
   EXPECT_EQ(p.packing->n, 64);
 }
@@ -451,7 +470,7 @@ TEST(Profile, RelativePathsResolveAgainstTheProfileDirectory) {
   {
     std::ofstream(dir + "/run/p.toml")
         << "[system]\nlammps_data = \"../in/start.data\"\n[output.dump]\nfile = \"t.dump\"\n"
-           "every = 1\n";
+           "every = 1\n[shear]\nrate = 0\n[run]\nsteps = 0\n";
   }
   const RunProfile p = load_profile(dir + "/run/p.toml");
   EXPECT_EQ(*p.lammps_data, (fs::path(dir) / "in" / "start.data").lexically_normal().string());

@@ -15,7 +15,9 @@
 // with traj.dump by exactly rate Ly in their vx). An atom with y outside [ylo, yhi) (by at
 // most one box length) is mapped into the box as LAMMPS's read_data does (y -/+ Ly,
 // x -/+ xy, velocity unchanged), so both programs start from the same state. x is not
-// wrapped here (the engine wraps it at the first list build).
+// wrapped here (the engine wraps it at the first list build). Atoms farther than one box
+// length outside (in x or y) are refused: not an image but a broken file (LAMMPS itself
+// refuses atoms it cannot assign to the box).
 #pragma once
 
 #include <cstdint>
@@ -37,6 +39,8 @@ struct LammpsData {
   /// Image flags ix, iy of each particle (same order as `particles`), 0 if absent.
   /// Bookkeeping only; see the file comment for why they are not applied.
   std::vector<std::int32_t> image_x, image_y;
+  /// The line of the file each particle was read from (same order), for messages.
+  std::vector<int> atom_line;
 };
 
 /// LAMMPS's sphere mass: r = 0.5 diameter, density * (4.0*M_PI/3.0 * r*r*r) in that order.
@@ -48,10 +52,18 @@ double sphere_mass_from_density(double density, double diameter);
 double sphere_density_for_mass(double mass, double diameter);
 
 /// Throws InputError(file, line, "", message) on any malformed content: missing header
-/// counts, wrong number of columns, non-numeric fields, atoms outside the box in y by more
-/// than one box length, duplicate or missing ids, non-positive diameter or density,
+/// counts, wrong number of columns, non-numeric fields, atoms outside the box in x or y by
+/// more than one box length, duplicate or missing ids, non-positive diameter or density,
 /// z-extent given, atom styles other than sphere.
 LammpsData read_lammps_data(const std::string& path);
+
+/// Refuses (InputError naming both atoms and the line of the second) a pair whose centres
+/// are closer than half their radii sum, nearest Lees–Edwards image: coincident or nearly
+/// coincident disks, which no compressed or sheared packing has (its deepest overlaps are
+/// about 0.09 small diameters at phi 0.81) and where the contact law has no meaning
+/// (coincident centres have no contact normal). O(N), a spatial hash. A run checks every
+/// data file it starts from; read_lammps_data itself accepts any positions.
+void refuse_deep_overlaps(const LammpsData& d, const std::string& path);
 
 /// Writes a data file that LAMMPS (read_data, atom_style sphere) and read_lammps_data read
 /// back: triclinic header with xy = offset (folded into [-Lx/2, Lx/2], which LAMMPS
