@@ -92,8 +92,8 @@ void require_memory_for(const RunProfile& p, std::int64_t n) {
   const double estimate = kBytesPerParticle * static_cast<double>(n);
   if (estimate > physical)
     throw profile_error(p, "system.n",
-                        fmt::format("a packing of {} disks needs about {:.3g} GB (about {:g} "
-                                    "bytes per disk), more than the {:.3g} GB of physical memory "
+                        fmt::format("a packing of {} disks needs about {:.1f} GB (about {:g} "
+                                    "bytes per disk), more than the {:.1f} GB of physical memory "
                                     "of this machine",
                                     n, estimate / 1e9, kBytesPerParticle, physical / 1e9));
 }
@@ -440,6 +440,17 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
     loop.finish();
   } catch (const NumericalInstability& e) {
     report_instability(p, sim, stage, e);
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::runtime_error& e) {
+    // An output failed during the run (a full disk): a run failure, not bad input.
+    const std::optional<std::int64_t> ckpt = stage.last_resume_point();
+    throw std::runtime_error(fmt::format(
+        "{}\n  The run stopped at step {}; {}", e.what(), sim.step_count(),
+        p.checkpoint && ckpt ? fmt::format("the last checkpoint, '{}', holds step {} (continue "
+                                           "with --resume)",
+                                           p.checkpoint->file, *ckpt)
+                             : std::string("no checkpoint was written")));
   }
   const RunReport report = run_report(sim, progress, progress.elapsed(), loop_first);
   if (options.log) log_summary(*options.log, sim, report, progress.total());

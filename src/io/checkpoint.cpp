@@ -1,6 +1,7 @@
 #include <dstmd/io/checkpoint.hpp>
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -547,6 +548,18 @@ CheckpointContent decode(const std::string& file, const std::vector<std::uint8_t
 void write_checkpoint(const std::string& path, const Simulation& sim,
                       const std::string& profile_text) {
   const std::vector<std::uint8_t> bytes = encode(sim, profile_text);
+  // A target that exists and is not a regular file (a device) cannot be replaced by a
+  // rename: it is written in place (and a rename must never replace /dev/full).
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+    std::FILE* f = std::fopen(path.c_str(), "wb");
+    if (!f) write_failure(path, "cannot open", errno);
+    const bool wrote = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size() &&
+                       std::fflush(f) == 0;
+    const int err = wrote ? 0 : errno;
+    if (std::fclose(f) != 0 || !wrote) write_failure(path, "write failed", err ? err : errno);
+    return;
+  }
   const std::string tmp = path + ".tmp";
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) write_failure(path, "cannot create " + tmp, errno);

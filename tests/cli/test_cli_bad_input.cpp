@@ -6,7 +6,9 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -42,10 +44,11 @@ struct Result {
   std::string out, err;
 };
 
-/// Runs `dstmd <args>` in `cwd`; stdout and stderr are captured outside of it.
-Result run_dstmd(const std::string& cwd, const std::string& args) {
+/// Runs `dstmd <args>` in `cwd`; stdout and stderr are captured outside of it. `shell`
+/// runs before it in the same shell (limits).
+Result run_dstmd(const std::string& cwd, const std::string& args, const std::string& shell = "") {
   const std::string capture = test::make_temp_dir("cli-capture");
-  const std::string cmd = "cd " + shell_quote(cwd) + " && " + shell_quote(DSTMD_BINARY) + " " +
+  const std::string cmd = "cd " + shell_quote(cwd) + " && " + shell + shell_quote(DSTMD_BINARY) + " " +
                           args + " > " + shell_quote(capture + "/out") + " 2> " +
                           shell_quote(capture + "/err");
   const int status = std::system(cmd.c_str());
@@ -254,6 +257,93 @@ const std::vector<BadCase>& bad_cases() {
        {"four_disks.data"},
        "",
        {"unstable_dt_data.toml:6:", "'integrate.dt'", "stability limit", "0.5046"}},
+      // Issue 16: inputs that ran to garbage (NaN rows, a misleading instability, a silent
+      // default) or crashed. 1: coincident centres in a data file.
+      {"CoincidentAtoms",
+       "coincident.toml",
+       {"coincident.data"},
+       "",
+       {"coincident.toml:3:", "'system.lammps_data'", "coincident.data:15:",
+        "atoms 1 (line 13) and 3 (line 15)", "centres 0 apart", "half their radii sum"}},
+      // 2: a disk larger than the box (the box narrower than the neighbour cutoff).
+      {"DiskLargerThanTheBox",
+       "big_disk.toml",
+       {"big_disk.data"},
+       "",
+       {"big_disk.toml:3:", "'system.lammps_data'", "big_disk.data", "box 10 x 10",
+        "2 R_max + neighbour.skin = 12.2"}},
+      // 3: an atom far outside the box.
+      {"AtomFarOutsideInX",
+       "far_x.toml",
+       {"far_x.data"},
+       "",
+       {"far_x.toml:3:", "far_x.data:14:", "atom 2", "outside the box in x"}},
+      // 4: integers beyond int64, numbers beyond the doubles, steps beyond 2^53.
+      {"StepsBeyondInt64",
+       "good.toml",
+       {},
+       "--set run.steps=99999999999999999999",
+       {"--set run.steps=99999999999999999999", "'run.steps'", "beyond the range of a 64-bit"}},
+      {"StepsFloatBeyond2To53",
+       "good.toml",
+       {},
+       "--set run.steps=1e30",
+       {"--set run.steps=1e30", "'run.steps'", "1e+30"}},
+      {"SeedBeyondInt64",
+       "seed_overflow.toml",
+       {},
+       "",
+       {"seed_overflow.toml:5:", "'system.seed'", "99999999999999999999",
+        "beyond the range of a 64-bit integer"}},
+      {"RateBeyondTheDoubles",
+       "rate_overflow.toml",
+       {},
+       "",
+       {"rate_overflow.toml:7:", "'shear.rate'", "'1e400'", "beyond the range of a double"}},
+      {"SetRateBeyondTheDoubles",
+       "good.toml",
+       {},
+       "--set shear.rate=-1e400",
+       {"--set shear.rate=-1e400", "'shear.rate'", "beyond the range of a double"}},
+      {"DataTimestepBeyond2To53",
+       "huge_timestep.toml",
+       {"huge_timestep.data"},
+       "",
+       {"huge_timestep.toml:3:", "huge_timestep.data:1:", "timestep 9223372036854775000",
+        "2^53"}},
+      {"DataTimestepPlusStepsBeyond2To53",
+       "late_timestep.toml",
+       {"late_timestep.data"},
+       "",
+       {"late_timestep.toml:9:", "'run.steps'", "9007199254740990 + 10", "2^53"}},
+      // 5: run.steps and shear.rate have no defaults.
+      {"MissingSteps",
+       "missing_steps.toml",
+       {},
+       "",
+       {"missing_steps.toml:9:", "'run.steps'", "missing key 'steps'", "write it explicitly"}},
+      {"MissingRate",
+       "missing_rate.toml",
+       {},
+       "",
+       {"missing_rate.toml", "'shear.rate'", "missing key 'rate'", "0 for no shear"}},
+      // 6: a packing beyond the machine's memory.
+      {"PackingBeyondPhysicalMemory",
+       "good.toml",
+       {},
+       "--set system.n=2e9",
+       {"--set system.n=2e9", "'system.n'", "2000000000 disks", "GB", "physical memory"}},
+      // 8: the profile named as an output.
+      {"ProfileAsOutput",
+       "self_output.toml",
+       {},
+       "",
+       {"self_output.toml:13:", "'output.dump.file'", "the profile itself"}},
+      {"DataFileAsOutput",
+       "coincident.toml",
+       {"coincident.data"},
+       "--set output.data.file=coincident.data",
+       {"--set output.data.file=coincident.data", "'output.data.file'", "system.lammps_data"}},
   };
   return cases;
 }
@@ -315,6 +405,65 @@ TEST(Cli, BlowUpStopsWithAMessageAndKeepsWhatWasWritten) {
   EXPECT_EQ(row.rfind("0,", 0), 0u) << row;
   EXPECT_EQ(row.find("nan"), std::string::npos) << row;
   EXPECT_EQ(row.find("inf"), std::string::npos) << row;
+  fs::remove_all(dir);
+}
+
+// 7: an output that cannot be written during the run exits 1 naming the path and the
+// system's reason; a final data file or checkpoint that existed stays as it was (written to
+// a temporary file, fsync, rename), and no temporary file is left. The failure is a file
+// size limit (ulimit -f, SIGXFSZ ignored: writes fail with EFBIG), and /dev/full.
+const std::string kSmallRun = R"([system]
+n = 64
+phi = 0.7
+[shear]
+rate = 1e-4
+[run]
+steps = 10
+)";
+
+TEST(Cli, FailedFinalDataWriteExitsOneAndKeepsTheOldFile) {
+  const std::string dir = test::make_temp_dir("cli-write-data");
+  write_file(dir + "/p.toml", kSmallRun + "[output.data]\nfile = \"final.data\"\n");
+  write_file(dir + "/final.data", kSentinel);
+  const Result r = run_dstmd(dir, "run p.toml --overwrite", "trap '' XFSZ; ulimit -f 4; ");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(r.err.rfind("dstmd: error: cannot write data file ", 0), 0u) << r.err;
+  EXPECT_NE(r.err.find("final.data"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(std::strerror(EFBIG)), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("no checkpoint was written"), std::string::npos) << r.err;
+  EXPECT_EQ(read_file(dir + "/final.data"), kSentinel);
+  EXPECT_FALSE(fs::exists(dir + "/final.data.tmp"));
+  // Without the limit the same run replaces it.
+  const Result ok = run_dstmd(dir, "run p.toml --overwrite");
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_EQ(read_lammps_data(dir + "/final.data").timestep, 10);
+  fs::remove_all(dir);
+}
+
+TEST(Cli, FailedCheckpointWriteExitsOneAndKeepsTheOldCheckpoint) {
+  const std::string dir = test::make_temp_dir("cli-write-ckpt");
+  write_file(dir + "/p.toml", kSmallRun + "[output.checkpoint]\nfile = \"ckpt.bin\"\nevery = 5\n");
+  write_file(dir + "/ckpt.bin", kSentinel);
+  const Result r = run_dstmd(dir, "run p.toml --overwrite", "trap '' XFSZ; ulimit -f 4; ");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("cannot write checkpoint"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("ckpt.bin"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(std::strerror(EFBIG)), std::string::npos) << r.err;
+  EXPECT_EQ(read_file(dir + "/ckpt.bin"), kSentinel);
+  EXPECT_FALSE(fs::exists(dir + "/ckpt.bin.tmp"));
+  fs::remove_all(dir);
+}
+
+TEST(Cli, FullDiskExitsOneWithTheReason) {
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  const std::string dir = test::make_temp_dir("cli-dev-full");
+  write_file(dir + "/p.toml", kSmallRun + "[output.data]\nfile = \"/dev/full\"\n");
+  const Result r = run_dstmd(dir, "run p.toml --overwrite");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("/dev/full"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(std::strerror(ENOSPC)), std::string::npos) << r.err;
+  EXPECT_TRUE(fs::is_character_file("/dev/full"));  // written in place, never renamed over
+  EXPECT_FALSE(fs::exists("/dev/full.tmp"));
   fs::remove_all(dir);
 }
 
