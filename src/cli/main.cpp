@@ -4,7 +4,8 @@
 //   dstmd --version
 // Without PROFILE the embedded default profile is used (outputs in the current directory).
 // Exit codes: 0 success, 2 bad input (InputError or a command-line error, message
-// "dstmd: error: ..." on stderr), 1 any other failure.
+// "dstmd: error: ..." on stderr), 1 any other failure (a run failure: instability, an output
+// that cannot be written, out of memory; README "Running profiles").
 #include <omp.h>
 
 #include <CLI/CLI.hpp>

@@ -5,7 +5,9 @@
 // directory of the profile file. `--set section.key=value` overrides are applied to the
 // TOML document before validation (value parsed as a TOML value; bare words as strings).
 // Numbers accept integers (kn = 1); integer keys accept floats only when exactly integral
-// (steps = 1e6 is 1000000, steps = 1.5 is an error).
+// (steps = 1e6 is 1000000, steps = 1.5 is an error). Numbers beyond their type as written
+// (1e400, 99999999999999999999) are errors, not saturated. run.steps and shear.rate have no
+// default: a profile must write them.
 #pragma once
 
 #include <cstdint>
@@ -84,13 +86,13 @@ struct RunProfile {
   InertiaShape inertia = InertiaShape::disc;
   KernelIsa kernel = KernelIsa::automatic;  ///< [integrate] kernel
   // [shear]
-  double rate = 0.0;              ///< true strain rate, any real (0 allowed)
+  double rate = 0.0;              ///< true strain rate, any real (0 allowed); required
   // [neighbour]
   double skin = 0.2;              ///< > 0
   double near_skin = 0.05;        ///< >= 0 and < skin; 0: no near list (near_list.hpp)
   int sort_every = 20;            ///< >= 0, rebuilds between particle re-sorts
   // [run]
-  std::int64_t steps = 0;         ///< >= 0
+  std::int64_t steps = 0;         ///< >= 0; required
   int threads = 0;                ///< 0: OpenMP default
   // [output.*] (each optional)
   std::optional<OutputDump> dump;
