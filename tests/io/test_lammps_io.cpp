@@ -529,3 +529,64 @@ TEST_F(LammpsIo, CompareWithDumpFrameUnfoldsLeesEdwardsImages) {
 
 }  // namespace
 }  // namespace dstmd
+
+namespace dstmd {
+namespace {
+
+/// The pair refuse_deep_overlaps must find, by brute force over the nearest Lees–Edwards
+/// image: whether any pair is centred closer than half its radii sum.
+bool has_deep_overlap_brute_force(const LammpsData& d) {
+  const Particles& p = d.particles;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = i + 1; j < p.size(); ++j)
+      for (int ky = -1; ky <= 1; ++ky)
+        for (int kx = -2; kx <= 2; ++kx) {
+          const double dx = p.x[i] - (p.x[j] + kx * d.lx + ky * d.tilt);
+          const double dy = p.y[i] - (p.y[j] + ky * d.ly);
+          const double limit = 0.5 * (p.radius[i] + p.radius[j]);
+          if (dx * dx + dy * dy < limit * limit) return true;
+        }
+  return false;
+}
+
+// The spatial hash of the deep-overlap check against brute force, in tilted boxes, with
+// pairs across the x and the sheared y boundary, in dilute and crowded sets.
+TEST(DeepOverlap, CheckAgreesWithBruteForce) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int refused = 0, accepted = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    LammpsData d;
+    d.lx = 6.0 + 20.0 * u(rng);
+    d.ly = 6.0 + 20.0 * u(rng);
+    d.tilt = (u(rng) - 0.5) * d.lx;
+    const std::size_t n = 2 + static_cast<std::size_t>(u(rng) * 60);
+    d.particles.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      d.particles.id[k] = static_cast<std::int64_t>(k + 1);
+      d.particles.radius[k] = u(rng) < 0.5 ? 0.5 : 0.7;
+      d.particles.x[k] = (u(rng) * 1.2 - 0.1) * d.lx;  // some outside [0, Lx)
+      d.particles.y[k] = u(rng) * d.ly;
+    }
+    // Often put one pair close across a boundary.
+    if (trial % 2 == 0) {
+      d.particles.x[1] = d.particles.x[0] + d.tilt + (u(rng) - 0.5) * 0.6;
+      d.particles.y[0] = 0.1 * u(rng);
+      d.particles.y[1] = d.ly - 0.1 * u(rng);
+    }
+    bool threw = false;
+    try {
+      refuse_deep_overlaps(d, "t.data");
+    } catch (const InputError& e) {
+      threw = true;
+      EXPECT_NE(std::string(e.what()).find("half their radii sum"), std::string::npos);
+    }
+    EXPECT_EQ(threw, has_deep_overlap_brute_force(d)) << "trial " << trial;
+    (threw ? refused : accepted) += 1;
+  }
+  EXPECT_GT(refused, 20);
+  EXPECT_GT(accepted, 20);
+}
+
+}  // namespace
+}  // namespace dstmd
