@@ -4,13 +4,15 @@
 //   dstmd --version
 // Without PROFILE the embedded default profile is used (outputs in the current directory).
 // Exit codes: 0 success, 2 bad input (InputError or a command-line error, message
-// "dstmd: error: ..." on stderr), 1 any other failure.
+// "dstmd: error: ..." on stderr), 1 any other failure (a run failure: instability, an output
+// that cannot be written, out of memory; README "Running profiles").
 #include <omp.h>
 
 #include <CLI/CLI.hpp>
 #include <exception>
 #include <filesystem>
 #include <iostream>
+#include <new>
 #include <string>
 #include <toml.hpp>
 #include <vector>
@@ -106,6 +108,10 @@ int main(int argc, char** argv) {
   } catch (const dstmd::InputError& e) {
     std::cerr << "dstmd: error: " << e.what() << "\n";
     return 2;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "dstmd: error: out of memory: the run needs more memory than this machine "
+                 "gave it (fewer disks, or a machine with more memory)\n";
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "dstmd: error: " << e.what() << "\n";
     return 1;
