@@ -368,9 +368,10 @@ TEST_P(CliBadInput, ExitsWithAMessageAndTouchesNothing) {
     EXPECT_EQ(r.err.rfind("dstmd: error: ", 0), 0u) << r.err;
     // With --overwrite the existing output cannot be the reason, so the message must name
     // the actual problem; without it either message is right.
-    if (overwrite)
+    if (overwrite) {
       for (const auto& e : c.expected)
         EXPECT_NE(r.err.find(e), std::string::npos) << "missing '" << e << "' in: " << r.err;
+    }
     EXPECT_EQ(read_file(dir + "/obs.csv"), kSentinel);
     EXPECT_EQ(snapshot(dir), before) << "the run directory changed";
     fs::remove_all(dir);

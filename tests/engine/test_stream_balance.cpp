@@ -24,7 +24,9 @@ bool run_period(StreamBalancer& b, const std::vector<double>& cost,
       b.record(t, cost[static_cast<std::size_t>(t)] * chunks + fixed[static_cast<std::size_t>(t)]);
     }
     const bool c = b.end_step();
-    if (k + 1 < StreamBalancer::kPeriod) EXPECT_FALSE(c) << "decided before the period ended";
+    if (k + 1 < StreamBalancer::kPeriod) {
+      EXPECT_FALSE(c) << "decided before the period ended";
+    }
     changed = c;
   }
   return changed;

@@ -145,7 +145,9 @@ TEST(StreamSchedule, EveryDependencyHoldsForOneToFiveThreads) {
       SCOPED_TRACE(testing::Message() << threads << " threads, chunk " << chunk);
       const StreamSchedule s = make_stream_schedule(b.list, n, threads, chunk, 8);
       check_schedule(s, b.list, n);
-      if (threads == 1) EXPECT_EQ(s.deferred_particles(), 0u);
+      if (threads == 1) {
+        EXPECT_EQ(s.deferred_particles(), 0u);
+      }
       // Spatially sorted: only the rows at thread boundaries (and the rows that meet them
       // across the periodic boundary in y) wait for the barrier.
       if (threads == 2 && chunk == 512) {
@@ -231,7 +233,9 @@ TEST(StreamSchedule, ReductionOrderSortsEachWholeBlockByIncidentCount) {
       }
     }
     for (std::size_t a = whole; a < m; ++a) EXPECT_EQ(order[a], a);
-    if (whole > 0) EXPECT_GT(moved, whole / 2);  // the order is not the index order
+    if (whole > 0) {  // the order is not the index order
+      EXPECT_GT(moved, whole / 2);
+    }
   }
 }
 

@@ -31,7 +31,7 @@ PassOutput run_pass(Pass pass, bool near = true) {
   settings.viscous_damping = 0.01;
   Simulation sim(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, 1e-3, 0.05), settings);
   sim.run(30);
-  PassOutput out{sim.particles(), {}, {}};
+  PassOutput out{sim.particles(), {}, {}, {}, {}, {}, {}, {}};
   Particles& p = out.particles;
   const VerletList& list = sim.verlet_list();
   std::vector<double>&x0 = out.x0, &y0 = out.y0, &xn = out.xn, &yn = out.yn;

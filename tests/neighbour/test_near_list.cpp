@@ -220,7 +220,9 @@ TEST(NearList, DisksApproachingFromBeyondTheInnerSkinStillCollide) {
     s.neighbours.near_min_lifetime = 0;  // the check is under test, not the policy
     Simulation sim(p, LeesEdwardsBox(20.0, 20.0, 0.0, 0.05), s);
     sim.run(1);
-    if (near_skin > 0.0) EXPECT_EQ(sim.near_list().list().size(), 0u);  // pruned
+    if (near_skin > 0.0) {  // pruned
+      EXPECT_EQ(sim.near_list().list().size(), 0u);
+    }
     sim.run(99);
     if (near_skin > 0.0) {
       // The check fired when they had closed 0.05 (step 50), and both had moved more than
@@ -270,7 +272,9 @@ TEST(NearList, APairDroppedAgainIsCaughtByTheNextCheck) {
     }
     sim.run(200);
     // The pair's ends moved 0.025 each since step 25: their own check fired (step 275).
-    if (near_skin > 0.0) EXPECT_EQ(sim.near_list().prunes(), 3);
+    if (near_skin > 0.0) {
+      EXPECT_EQ(sim.near_list().prunes(), 3);
+    }
     sim.run(900);
     return sim;
   };
@@ -349,7 +353,9 @@ TEST(NearList, PruneKeepsWhatCanTouchInTheVerletListsOrder) {
   near.write_back_histories(full);
   EXPECT_EQ(full.history_y[kept[0]], 0.125);
   for (std::size_t c = 0; c < full.size(); ++c)
-    if (c != kept[0]) ASSERT_EQ(full.history_y[c], before.history_y[c]);
+    if (c != kept[0]) {
+      ASSERT_EQ(full.history_y[c], before.history_y[c]);
+    }
   EXPECT_EQ(full.force_x[kept[0]], before.force_x[kept[0]]);  // records untouched
   // write_back_records: the kept pairs' records, zero for the dropped ones.
   full.force_x[dropped[0]] = 7.0;
