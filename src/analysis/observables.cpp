@@ -3,12 +3,15 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <stdexcept>
 
 #include <dstmd/core/chunked_sum.hpp>
 #include <dstmd/core/input_error.hpp>
+#include <dstmd/core/write_check.hpp>
 #include <dstmd/analysis/strip_stress.hpp>
 
 namespace dstmd {
@@ -282,7 +285,10 @@ ObservablesWriter::ObservablesWriter(const std::string& path, bool overwrite, bo
   if (exists && !overwrite && !append)
     throw InputError(path, 0, "", "output file exists; refusing to overwrite (use --overwrite)");
   f_ = std::fopen(path.c_str(), append ? "a" : "w");
-  if (!f_) throw InputError(path, 0, "", "cannot open observables file for writing");
+  if (!f_)
+    throw InputError(path, 0, "",
+                     std::string("cannot open observables file for writing: ") + std::strerror(errno));
+  path_ = path;
   if (!append || !exists) {
     const auto& cols = observable_columns();
     for (std::size_t k = 0; k < cols.size(); ++k)
@@ -312,8 +318,9 @@ void ObservablesWriter::write(const GlobalObservables& g) {
                       g.torque_mean};
   for (double x : w) std::fprintf(f_, ",%.17g", x);
   std::fputc('\n', f_);
+  require_written(f_, "observables file", path_);
 }
 
-void ObservablesWriter::flush() { std::fflush(f_); }
+void ObservablesWriter::flush() { flush_written(f_, "observables file", path_); }
 
 }  // namespace dstmd

@@ -1,11 +1,14 @@
 #include <dstmd/analysis/strip_stress.hpp>
 
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 #include <stdexcept>
 
 #include <dstmd/core/chunked_sum.hpp>
 #include <dstmd/core/input_error.hpp>
+#include <dstmd/core/write_check.hpp>
 
 namespace dstmd {
 
@@ -251,7 +254,10 @@ StripProfileWriter::StripProfileWriter(const std::string& path, bool overwrite, 
   if (exists && !overwrite && !append)
     throw InputError(path, 0, "", "output file exists; refusing to overwrite");
   f_ = std::fopen(path.c_str(), append ? "a" : "w");
-  if (!f_) throw InputError(path, 0, "", "cannot open strip profile file for writing");
+  if (!f_)
+    throw InputError(path, 0, "",
+                     std::string("cannot open strip profile file for writing: ") + std::strerror(errno));
+  path_ = path;
   if (!append || !exists) std::fputs((preamble + column_line()).c_str(), f_);
 }
 
@@ -286,8 +292,9 @@ void StripProfileWriter::write(const StripProfile& s) {
     for (double x : v) std::fprintf(f_, ",%.17g", z(x));
     std::fputc('\n', f_);
   }
+  require_written(f_, "strip profile file", path_);
 }
 
-void StripProfileWriter::flush() { std::fflush(f_); }
+void StripProfileWriter::flush() { flush_written(f_, "strip profile file", path_); }
 
 }  // namespace dstmd

@@ -1,9 +1,14 @@
-#include <algorithm>
 #include <dstmd/app/particle_snapshot_writer.hpp>
-#include <dstmd/core/input_error.hpp>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <numeric>
 #include <stdexcept>
+
+#include <dstmd/core/input_error.hpp>
+#include <dstmd/core/write_check.hpp>
 
 namespace dstmd {
 
@@ -41,7 +46,10 @@ ParticleSnapshotWriter::ParticleSnapshotWriter(const std::string& path, std::siz
   if (exists && !overwrite && !append)
     throw InputError(path, 0, "", "output file exists; refusing to overwrite (use --overwrite)");
   f_ = std::fopen(path.c_str(), append ? "a" : "w");
-  if (!f_) throw InputError(path, 0, "", "cannot open particle snapshot file for writing");
+  if (!f_)
+    throw InputError(path, 0, "",
+                     std::string("cannot open particle snapshot file for writing: ") + std::strerror(errno));
+  path_ = path;
   if (!append || !exists) std::fputs(header(n).c_str(), f_);
 }
 
@@ -70,8 +78,9 @@ void ParticleSnapshotWriter::write(const Particles& p, const LeesEdwardsBox& box
                  z(p.x[a]), z(p.y[a]), z(p.vx[a]), z(p.vy[a]), z(p.omega[a]), z(p.torque[a]),
                  z(s.shear_stress[a]),
                  static_cast<int>(s.contacts[a]));
+  require_written(f_, "particle snapshot file", path_);
 }
 
-void ParticleSnapshotWriter::flush() { std::fflush(f_); }
+void ParticleSnapshotWriter::flush() { flush_written(f_, "particle snapshot file", path_); }
 
 }  // namespace dstmd

@@ -468,6 +468,22 @@ TEST(Cli, FullDiskExitsOneWithTheReason) {
   fs::remove_all(dir);
 }
 
+TEST(Cli, FullDiskForAnAppendedOutputExitsOneWithTheReason) {
+  // Nothing is lost silently: a record that cannot be written stops the run (exit 1).
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  for (const std::string section : {"observables", "strips", "particles"}) {
+    const std::string dir = test::make_temp_dir("cli-dev-full-" + section);
+    write_file(dir + "/p.toml",
+               kSmallRun + "[output." + section + "]\nfile = \"/dev/full\"\nevery = 5\n");
+    const Result r = run_dstmd(dir, "run p.toml --overwrite");
+    EXPECT_EQ(r.exit_code, 1) << section << ": " << r.err;
+    EXPECT_NE(r.err.find("cannot write"), std::string::npos) << section << ": " << r.err;
+    EXPECT_NE(r.err.find("/dev/full"), std::string::npos) << section << ": " << r.err;
+    EXPECT_NE(r.err.find(std::strerror(ENOSPC)), std::string::npos) << section << ": " << r.err;
+    fs::remove_all(dir);
+  }
+}
+
 /// A run directory with the profile and the LAMMPS reference start state.
 std::string reference_run_dir(const std::string& tag) {
   const std::string dir = test::make_temp_dir(tag);

@@ -126,6 +126,7 @@ class ObservablesWriter {
   void flush();
 
  private:
+  std::string path_;
   std::FILE* f_ = nullptr;
 };
 

@@ -229,6 +229,7 @@ class StripProfileWriter {
   static std::string column_line();
 
  private:
+  std::string path_;
   std::FILE* f_ = nullptr;
 };
 

@@ -40,6 +40,7 @@ class ParticleSnapshotWriter {
   static constexpr const char* kFramePrefix = "# ITEM: TIMESTEP ";
 
  private:
+  std::string path_;
   std::FILE* f_ = nullptr;
   std::vector<std::size_t> order_;  ///< particle indices in id order (kept between frames)
 };
