@@ -126,7 +126,7 @@ struct ShiftLookup<xsimd::avx512f> {
 /// Whether the kernel for A loads the kinematic rows (when given) instead of gathering.
 /// Rows pay where they beat the hardware gathers (AVX-512; AVX2 breaks even); SSE2 would
 /// transpose them from scalar loads, which stall on store forwarding, so it keeps
-/// gathering and has no load_rows (bench/RESULTS.md section 4, bench_kernels load:*).
+/// gathering and has no load_rows.
 template <class A>
 inline constexpr bool kLoadsRows = false;
 

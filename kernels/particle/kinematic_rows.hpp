@@ -1,7 +1,7 @@
 // Kinematic rows: (x, y, vx, vy) of each particle side by side in one 32-byte row, a copy
 // of the structure-of-arrays state laid out for the vector contact kernel. One aligned
 // 256-bit load per particle and an in-register transpose replace four hardware gathers,
-// which are slow on Zen 4 (bench/RESULTS.md section 4). The rows are derived data: the
+// which are slow on Zen 4. The rows are derived data: the
 // Simulation refreshes them whenever x, y, vx or vy change (ARCHITECTURE.md).
 #pragma once
 

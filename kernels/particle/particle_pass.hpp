@@ -39,8 +39,7 @@ namespace detail {
 /// measurements and the rows in one loop, for a streamed step's pass (reduce, kick after
 /// it, open, with a Verlet-list reference and rows): each particle gets the operations of
 /// half_kick, kick_drift and pack_kinematic_rows in their order, so the numbers are
-/// bitwise theirs, with one pass over the arrays instead of four (bench/RESULTS.md
-/// section 5b). The remainder of a range that is not a multiple of 8 goes
+/// bitwise theirs, with one pass over the arrays instead of four. The remainder of a range that is not a multiple of 8 goes
 /// through those functions.
 template <bool Near>
 inline void close_open_drift_rows(const ParticlePassArgs& a, std::size_t begin, std::size_t end,

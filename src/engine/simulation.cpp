@@ -77,8 +77,8 @@ ParticleView Simulation::particle_view() const {
 namespace {
 // Particle chunks (chunked_sum.hpp holds the length, shared with the analyses).
 constexpr std::int64_t kChunkParticles = static_cast<std::int64_t>(kParticleChunk);
-// Particles per chunk of a streamed step: long enough for the hardware prefetcher's streams
-// (bench/RESULTS.md 4a), short enough that a chunk's records are still in L2 when its
+// Particles per chunk of a streamed step: long enough for the hardware prefetcher's streams,
+// short enough that a chunk's records are still in L2 when its
 // particles are reduced, and at most a sixteenth of a thread's share (down to 512) so that
 // the balancer can move a thread's work in small steps (stream_balance.hpp).
 std::size_t stream_chunk(std::size_t n, int threads) {

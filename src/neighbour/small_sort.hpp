@@ -9,8 +9,8 @@ namespace dstmd {
 
 /// Stable sort of [first, last) by `less`. Up to 32 elements an insertion sort (no
 /// allocation, no library call per element: std::sort's insertion step moves elements with
-/// memmove, one call per shift, which cost more than the comparisons on these ranges,
-/// bench/RESULTS.md section 4a); longer ranges (a large disc among small ones) go to
+/// memmove, one call per shift, which costs more than the comparisons on these ranges);
+/// longer ranges (a large disc among small ones) go to
 /// std::stable_sort, so the cost never grows quadratically.
 template <class It, class Less>
 void small_sort(It first, It last, Less less) {

@@ -23,8 +23,7 @@ inline std::size_t padded_size(std::size_t n) {
 
 /// Make room for n elements, with 1/8 headroom when the capacity is exceeded. The pair
 /// count of a list fluctuates from one rebuild to the next; growing to exactly the new size
-/// would reallocate (and fault in fresh pages) at every new maximum (bench/RESULTS.md
-/// section 4a).
+/// would reallocate (and fault in fresh pages) at every new maximum.
 template <class V>
 void reserve_with_headroom(V& v, std::size_t n) {
   if (n > v.capacity()) v.reserve(n + n / 8);

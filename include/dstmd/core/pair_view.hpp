@@ -36,7 +36,7 @@ struct PairRecordView {
   /// whole within the particles, a permutation of that block's indices (sorted by incident
   /// count). Each particle's sum is the same in any order; the order only makes the inner
   /// loop's trip count repeat from one particle to the next, so that its exit is predicted
-  /// (bench/RESULTS.md section 12). nullptr: index order.
+  /// nullptr: index order.
   const std::uint32_t* order = nullptr;
 };
 

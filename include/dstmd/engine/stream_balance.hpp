@@ -1,7 +1,7 @@
 // Load balance of the streamed step between threads (ARCHITECTURE.md, "Streamed run").
 //
 // The cores of a shared machine do not run equally fast, for minutes at a time, and which
-// one is slow changes (bench/RESULTS.md section 10); with the chunks split evenly, the
+// one is slow changes; with the chunks split evenly, the
 // fast thread would wait at the step's barrier.
 // Which thread integrates which particles changes no result (every particle gets the same
 // operations in the same order whichever thread runs it, stream_schedule.hpp), so the

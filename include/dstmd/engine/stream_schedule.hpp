@@ -71,7 +71,7 @@ StreamSchedule make_stream_schedule(const VerletList& list, std::size_t n, int t
 /// incident count (stable); the particles after the last whole block in index order.
 /// Summing a block in this order gives every particle the same sums as index order, but
 /// the reduction's inner loop then runs the same number of times for many particles in a
-/// row, and its exit is predicted (bench/RESULTS.md section 12).
+/// row, and its exit is predicted.
 std::vector<std::uint32_t> reduction_order(const std::uint32_t* incident_start, std::size_t n);
 
 /// The even split of `chunks` over `threads` (threads + 1 entries).

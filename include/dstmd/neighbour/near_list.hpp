@@ -2,7 +2,7 @@
 // inner skin relative to the shear flow (ARCHITECTURE.md, "Near list").
 //
 // Many of the Verlet list's pairs do not touch, and the contact kernel and the reduction
-// spend their share of the time on zeros (bench/RESULTS.md section 11). Between two
+// spend their share of the time on zeros. Between two
 // Verlet-list builds, the engine (engine/pair_lists.hpp) runs them on this
 // sub-list instead, pruned from the Verlet list with an inner skin `near_skin` and checked
 // every step with its own displacement reference, exactly as the Verlet list is checked
@@ -87,7 +87,7 @@ class NearList {
   void forget_reference() { has_reference_ = false; }
 
   /// Whether to prune at all. A near list pays for its prune only if it lives long enough
-  /// (the prune's cost in steps: bench/RESULTS.md section 11), so pruning waits while
+  /// (a prune costs about as much as a step or two), so pruning waits while
   ///  - the Verlet list's last build interval times near_skin / skin (the near list's
   ///    lifetime if the particles move steadily) is below `min_lifetime` steps
   ///    (NeighbourSettings::near_min_lifetime; 0 prunes always), or
