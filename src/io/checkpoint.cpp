@@ -303,8 +303,7 @@ class Reader {
   /// A step number: |n| <= 2^53, where step differences and their doubles are exact.
   std::int64_t step(const char* what) {
     const std::int64_t n = i64();
-    constexpr std::int64_t kLimit = std::int64_t{1} << 53;
-    if (n > kLimit || n < -kLimit)
+    if (n > kMaxStep || n < -kMaxStep)
       fail(std::string(what) + " is " + std::to_string(n) + ", beyond +-2^53");
     return n;
   }

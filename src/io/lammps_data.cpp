@@ -435,8 +435,7 @@ std::int64_t timestep_from_title(const Parser& ps, const std::string& title) {
   std::istringstream in(rest);
   std::int64_t n = 0;
   if (in >> n) {
-    // Checkpoints hold steps as doubles: the run must stay within +-2^53.
-    constexpr std::int64_t kMaxStep = std::int64_t{1} << 53;
+    // Checkpoints hold steps as doubles: the run must stay within +-kMaxStep.
     if (n < -kMaxStep || n > kMaxStep)
       ps.fail(1, "timestep " + std::to_string(n) + " in the title is beyond +-2^53 = " +
                      std::to_string(kMaxStep) + ", the step range of a run");

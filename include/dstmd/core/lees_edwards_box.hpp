@@ -10,6 +10,10 @@
 
 namespace dstmd {
 
+/// Steps of a run lie within +-kMaxStep = 2^53, where step differences and their doubles
+/// (offsets, times, checkpoints) are exact.
+inline constexpr std::int64_t kMaxStep = std::int64_t{1} << 53;
+
 class LeesEdwardsBox {
  public:
   LeesEdwardsBox() = default;
