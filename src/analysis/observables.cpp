@@ -3,14 +3,11 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <cstring>
-#include <filesystem>
 #include <stdexcept>
 
 #include <dstmd/core/chunked_sum.hpp>
-#include <dstmd/core/input_error.hpp>
 #include <dstmd/core/write_check.hpp>
 #include <dstmd/analysis/strip_stress.hpp>
 
@@ -281,15 +278,10 @@ GlobalObservables GlobalObservablesHook::finish(const Simulation& sim) const {
 }
 
 ObservablesWriter::ObservablesWriter(const std::string& path, bool overwrite, bool append) {
-  const bool exists = std::filesystem::exists(path);
-  if (exists && !overwrite && !append)
-    throw InputError(path, 0, "", "output file exists; refusing to overwrite (use --overwrite)");
-  f_ = std::fopen(path.c_str(), append ? "a" : "w");
-  if (!f_)
-    throw InputError(path, 0, "",
-                     std::string("cannot open observables file for writing: ") + std::strerror(errno));
+  const RecordFile r = open_record_file(path, "observables file", overwrite, append);
+  f_ = r.file;
   path_ = path;
-  if (!append || !exists) {
+  if (r.needs_header) {
     const auto& cols = observable_columns();
     for (std::size_t k = 0; k < cols.size(); ++k)
       std::fprintf(f_, "%s%s", k ? "," : "", cols[k].c_str());

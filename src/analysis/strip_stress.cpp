@@ -1,13 +1,10 @@
 #include <dstmd/analysis/strip_stress.hpp>
 
-#include <cerrno>
 #include <cstring>
-#include <filesystem>
 #include <limits>
 #include <stdexcept>
 
 #include <dstmd/core/chunked_sum.hpp>
-#include <dstmd/core/input_error.hpp>
 #include <dstmd/core/write_check.hpp>
 
 namespace dstmd {
@@ -250,15 +247,10 @@ std::string StripProfileWriter::column_line() {
 
 StripProfileWriter::StripProfileWriter(const std::string& path, bool overwrite, bool append,
                                        const std::string& preamble) {
-  const bool exists = std::filesystem::exists(path);
-  if (exists && !overwrite && !append)
-    throw InputError(path, 0, "", "output file exists; refusing to overwrite");
-  f_ = std::fopen(path.c_str(), append ? "a" : "w");
-  if (!f_)
-    throw InputError(path, 0, "",
-                     std::string("cannot open strip profile file for writing: ") + std::strerror(errno));
+  const RecordFile r = open_record_file(path, "strip profile file", overwrite, append);
+  f_ = r.file;
   path_ = path;
-  if (!append || !exists) std::fputs((preamble + column_line()).c_str(), f_);
+  if (r.needs_header) std::fputs((preamble + column_line()).c_str(), f_);
 }
 
 StripProfileWriter::~StripProfileWriter() {

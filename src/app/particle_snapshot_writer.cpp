@@ -1,13 +1,10 @@
 #include <dstmd/app/particle_snapshot_writer.hpp>
 
 #include <algorithm>
-#include <cerrno>
 #include <cstring>
-#include <filesystem>
 #include <numeric>
 #include <stdexcept>
 
-#include <dstmd/core/input_error.hpp>
 #include <dstmd/core/write_check.hpp>
 
 namespace dstmd {
@@ -42,15 +39,10 @@ std::string ParticleSnapshotWriter::header(std::size_t n) {
 
 ParticleSnapshotWriter::ParticleSnapshotWriter(const std::string& path, std::size_t n,
                                                bool overwrite, bool append) {
-  const bool exists = std::filesystem::exists(path);
-  if (exists && !overwrite && !append)
-    throw InputError(path, 0, "", "output file exists; refusing to overwrite (use --overwrite)");
-  f_ = std::fopen(path.c_str(), append ? "a" : "w");
-  if (!f_)
-    throw InputError(path, 0, "",
-                     std::string("cannot open particle snapshot file for writing: ") + std::strerror(errno));
+  const RecordFile r = open_record_file(path, "particle snapshot file", overwrite, append);
+  f_ = r.file;
   path_ = path;
-  if (!append || !exists) std::fputs(header(n).c_str(), f_);
+  if (r.needs_header) std::fputs(header(n).c_str(), f_);
 }
 
 ParticleSnapshotWriter::~ParticleSnapshotWriter() {

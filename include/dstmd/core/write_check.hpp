@@ -1,6 +1,8 @@
-// A file that cannot be written during a run (a full disk, an I/O error) is a run failure,
-// not bad input: the writers throw std::runtime_error naming the file and the system's
-// reason, so that nothing is lost silently (the CLI exits 1 naming the last checkpoint).
+// The record files of a run (observables, strips, particles): opened with the checks every
+// writer makes, and written so that nothing is lost silently. A file that cannot be opened
+// is bad input (InputError); one that cannot be written during the run (a full disk, an
+// I/O error) is a run failure: std::runtime_error naming the file and the system's reason
+// (the CLI exits 1 naming the last checkpoint).
 #pragma once
 
 #include <cerrno>
@@ -10,6 +12,16 @@
 #include <string>
 
 namespace dstmd {
+
+/// An open record file, and whether it needs its header (it is new or was replaced).
+struct RecordFile {
+  std::FILE* file = nullptr;
+  bool needs_header = false;
+};
+/// Open `path` to append (resume), replace (overwrite) or create; an existing file is
+/// refused unless overwrite or append. `what` names the file in messages.
+RecordFile open_record_file(const std::string& path, const char* what, bool overwrite,
+                            bool append);
 
 /// Throws if a write to f has failed (`what`: "observables file", ...).
 inline void require_written(std::FILE* f, const char* what, const std::string& path) {
