@@ -18,28 +18,7 @@
 namespace dstmd {
 namespace {
 
-const test::Scene& dense_scene() {
-  static const test::Scene scene = test::relaxed_scene(40, 40, 1.15, 0.0, 0.0, 5, 1500);
-  return scene;
-}
-
-/// near_skin 0: the kernels always run on the whole Verlet list (the reference).
-Simulation sheared(double near_skin) {
-  test::Scene scene = dense_scene();
-  const double rate = 2e-3, v = 2e-3;
-  for (std::size_t a = 0; a < scene.particles.size(); ++a) {
-    scene.particles.vx[a] = v * std::sin(1.3 * a) + rate * scene.particles.y[a];
-    scene.particles.vy[a] = v * std::cos(0.7 * a);
-    scene.particles.omega[a] = v * std::sin(2.1 * a);
-  }
-  EngineSettings s;
-  s.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 0.5, true, true};
-  s.neighbours.skin = 0.2;
-  s.neighbours.near_skin = near_skin;
-  s.neighbours.near_min_lifetime = 0;  // prune however short the near lists live
-  s.neighbours.sort_every = 3;
-  return Simulation(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, rate, 0.05), s);
-}
+using test::sheared_dense_scene;  // near_skin 0: the whole-list reference
 
 using test::expect_same_dynamics;
 using test::expect_same_list;
@@ -54,7 +33,7 @@ struct CountingHook {
 };
 
 TEST(PairLists, FullListIsTheUnprunedListAfterEveryStep) {
-  Simulation whole = sheared(0.0), pruned = sheared(0.05);
+  Simulation whole = sheared_dense_scene(0.0), pruned = sheared_dense_scene(0.05);
   int behind = 0;
   for (int k = 0; k < 160; ++k) {
     whole.step();
@@ -73,7 +52,7 @@ TEST(PairLists, FullListIsTheUnprunedListAfterEveryStep) {
 }
 
 TEST(PairLists, ConstAccessorsChangeNothingAndRefuseAListThatIsBehind) {
-  Simulation whole = sheared(0.0), pruned = sheared(0.05);
+  Simulation whole = sheared_dense_scene(0.0), pruned = sheared_dense_scene(0.05);
   whole.run(120);
   pruned.run(120);
   ASSERT_TRUE(pruned.near_list().active());
@@ -101,7 +80,7 @@ TEST(PairLists, ConstAccessorsChangeNothingAndRefuseAListThatIsBehind) {
 }
 
 TEST(PairLists, AfterASampledStepTheConstListIsCurrent) {
-  Simulation whole = sheared(0.0), pruned = sheared(0.05);
+  Simulation whole = sheared_dense_scene(0.0), pruned = sheared_dense_scene(0.05);
   for (int sample = 0; sample < 4; ++sample) {
     CountingHook a, b;
     whole.run(40, a);
@@ -119,7 +98,7 @@ TEST(PairLists, AfterASampledStepTheConstListIsCurrent) {
 }
 
 TEST(PairLists, MutableParticlesAndMutableListKeepTheTrajectory) {
-  Simulation whole = sheared(0.0), pruned = sheared(0.05);
+  Simulation whole = sheared_dense_scene(0.0), pruned = sheared_dense_scene(0.05);
   whole.run(90);
   pruned.run(90);
   ASSERT_TRUE(pruned.near_list().active());
@@ -144,12 +123,12 @@ TEST(PairLists, MutableParticlesAndMutableListKeepTheTrajectory) {
 }
 
 TEST(PairLists, RestoreFromAPrunedStateContinuesTheUnprunedRun) {
-  Simulation whole = sheared(0.0), first = sheared(0.05);
+  Simulation whole = sheared_dense_scene(0.0), first = sheared_dense_scene(0.05);
   whole.run(200);
   first.run(110);
   ASSERT_TRUE(first.near_list().active());
   ASSERT_FALSE(first.pair_lists().verlet_list_current());
-  Simulation resumed = sheared(0.05);
+  Simulation resumed = sheared_dense_scene(0.05);
   resumed.run(5);  // a near list of its own, replaced by the restore
   resumed.restore(first.snapshot());
   EXPECT_FALSE(resumed.near_list().active());
@@ -191,7 +170,7 @@ struct SerialOnly {
 };
 
 TEST(GlobalObservablesHook, TakesTheRateOfTheEvaluationNotOfItsConstruction) {
-  Simulation sim = sheared(0.05);
+  Simulation sim = sheared_dense_scene(0.05);
   sim.run(100);
   const std::size_t n = sim.particles().size();
   GlobalObservablesHook made_before(n), in_kernel(n);  // made at the old rate
@@ -208,7 +187,7 @@ TEST(GlobalObservablesHook, TakesTheRateOfTheEvaluationNotOfItsConstruction) {
 }
 
 TEST(GlobalObservablesHook, FinishWithoutAnEvaluationIsRefused) {
-  Simulation sim = sheared(0.0);
+  Simulation sim = sheared_dense_scene(0.0);
   sim.run(5);
   GlobalObservablesHook hook(sim.particles().size());
   EXPECT_THROW(hook.finish(sim), std::logic_error);
@@ -219,7 +198,7 @@ TEST(GlobalObservablesHook, FinishWithoutAnEvaluationIsRefused) {
 }
 
 TEST(Simulation, TheBoxOwnsTheTimeStep) {
-  Simulation sim = sheared(0.0);
+  Simulation sim = sheared_dense_scene(0.0);
   const double dt = sim.box().dt();
   sim.run(10);
   sim.set_shear_rate(2.0 * sim.box().shear_rate());

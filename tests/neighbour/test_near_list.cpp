@@ -15,30 +15,7 @@
 namespace dstmd {
 namespace {
 
-const test::Scene& dense_scene() {
-  // 40 x 40 disks: ~3700 pairs, several particle chunks, so two threads split the work.
-  static const test::Scene scene = test::relaxed_scene(40, 40, 1.15, 0.0, 0.0, 5, 1500);
-  return scene;
-}
-
-/// min_lifetime 0: prune however short the near lists live (NearList::paused).
-Simulation sheared(double near_skin, std::int64_t min_lifetime = 0, double rate = 2e-3,
-                   double v = 2e-3) {
-  test::Scene scene = dense_scene();
-  for (std::size_t a = 0; a < scene.particles.size(); ++a) {
-    scene.particles.vx[a] = v * std::sin(1.3 * a) + rate * scene.particles.y[a];
-    scene.particles.vy[a] = v * std::cos(0.7 * a);
-    scene.particles.omega[a] = v * std::sin(2.1 * a);
-  }
-  EngineSettings s;
-  s.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 0.5, true, true};
-  s.neighbours.skin = 0.2;
-  s.neighbours.near_skin = near_skin;
-  s.neighbours.near_min_lifetime = min_lifetime;
-  s.neighbours.sort_every = 3;
-  return Simulation(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, rate, 0.05), s);
-}
-
+using test::sheared_dense_scene;
 using test::same_bits;
 
 /// Particles (in memory order: both runs sort the same way) and the Verlet list's pairs,
@@ -50,11 +27,11 @@ void expect_bitwise_equal(Simulation& a, Simulation& b) {
 }
 
 TEST(NearList, PrunedRunsAreBitwiseTheUnprunedRun) {
-  Simulation whole = sheared(0.0);
+  Simulation whole = sheared_dense_scene(0.0);
   whole.run(400);
   EXPECT_EQ(whole.near_list().prunes(), 0);
   for (double near_skin : {0.05, 0.01}) {
-    Simulation pruned = sheared(near_skin);
+    Simulation pruned = sheared_dense_scene(near_skin);
     pruned.run(400);
     EXPECT_GT(whole.neighbour_search().builds(), 2);
     EXPECT_GT(pruned.near_list().prunes(), pruned.neighbour_search().builds()) << near_skin;
@@ -105,9 +82,9 @@ TEST(NearList, PrunesOnlyIfTheVerletListsBuildIntervalPredictsALongEnoughLife) {
 
 TEST(NearList, TheDefaultPolicyPrunesAQuietPacking) {
   const NeighbourSettings defaults;
-  Simulation whole = sheared(0.0, 0, 2e-4, 2e-4);
+  Simulation whole = sheared_dense_scene(0.0, 0, 2e-4, 2e-4);
   whole.run(600);
-  Simulation pruned = sheared(defaults.near_skin, defaults.near_min_lifetime, 2e-4, 2e-4);
+  Simulation pruned = sheared_dense_scene(defaults.near_skin, defaults.near_min_lifetime, 2e-4, 2e-4);
   pruned.run(600);
   EXPECT_TRUE(pruned.near_list().active());
   EXPECT_GE(pruned.near_list().prunes(), 1);
@@ -116,9 +93,9 @@ TEST(NearList, TheDefaultPolicyPrunesAQuietPacking) {
 }
 
 TEST(NearList, APausedRunIsBitwiseTheUnprunedRun) {
-  Simulation whole = sheared(0.0);
+  Simulation whole = sheared_dense_scene(0.0);
   whole.run(400);
-  Simulation paused = sheared(0.05, 1000);  // every near list is short-lived
+  Simulation paused = sheared_dense_scene(0.05, 1000);  // every near list is short-lived
   paused.run(400);
   EXPECT_GE(paused.near_list().prunes(), 1);  // the first, before any interval was known
   EXPECT_LT(paused.near_list().prunes(), paused.neighbour_search().builds());
@@ -126,12 +103,12 @@ TEST(NearList, APausedRunIsBitwiseTheUnprunedRun) {
 }
 
 TEST(NearList, StepByStepAndInPiecesAsInOneRun) {
-  Simulation whole = sheared(0.0);
+  Simulation whole = sheared_dense_scene(0.0);
   whole.run(150);
-  Simulation steps = sheared(0.02);
+  Simulation steps = sheared_dense_scene(0.02);
   for (int k = 0; k < 150; ++k) steps.step();
   expect_bitwise_equal(whole, steps);
-  Simulation pieces = sheared(0.02);
+  Simulation pieces = sheared_dense_scene(0.02);
   for (int done = 0, piece = 1; done < 150; done += piece, piece = piece % 13 + 4)
     pieces.run(std::min(piece, 150 - done));
   expect_bitwise_equal(whole, pieces);
@@ -153,7 +130,7 @@ struct SummingHook {
 };
 
 TEST(NearList, SampledStepsSeeEveryContactAsWithoutPruning) {
-  Simulation whole = sheared(0.0), pruned = sheared(0.05);
+  Simulation whole = sheared_dense_scene(0.0), pruned = sheared_dense_scene(0.05);
   for (int sample = 0; sample < 6; ++sample) {
     SummingHook a, b;
     whole.run(37, a);
@@ -169,8 +146,8 @@ TEST(NearList, SampledStepsSeeEveryContactAsWithoutPruning) {
 
 TEST(NearList, SamplingKeepsTheNearList) {
   const NeighbourSettings defaults;
-  Simulation whole = sheared(0.0, 0, 2e-4, 2e-4);
-  Simulation pruned = sheared(defaults.near_skin, defaults.near_min_lifetime, 2e-4, 2e-4);
+  Simulation whole = sheared_dense_scene(0.0, 0, 2e-4, 2e-4);
+  Simulation pruned = sheared_dense_scene(defaults.near_skin, defaults.near_min_lifetime, 2e-4, 2e-4);
   for (int sample = 0; sample < 12; ++sample) {
     SummingHook a, b;
     whole.run(50, a);
@@ -179,7 +156,7 @@ TEST(NearList, SamplingKeepsTheNearList) {
     EXPECT_EQ(std::memcmp(&a.sum, &b.sum, sizeof(double)), 0);
   }
   // The sampled steps dropped nothing: as many prunes as in the same run unsampled.
-  Simulation plain = sheared(defaults.near_skin, defaults.near_min_lifetime, 2e-4, 2e-4);
+  Simulation plain = sheared_dense_scene(defaults.near_skin, defaults.near_min_lifetime, 2e-4, 2e-4);
   plain.run(600);
   EXPECT_GE(plain.near_list().prunes(), 1);
   EXPECT_EQ(pruned.near_list().prunes(), plain.near_list().prunes());
@@ -190,13 +167,13 @@ TEST(NearList, SamplingKeepsTheNearList) {
 }
 
 TEST(NearList, SnapshotAndRestoreWhilePrunedContinueBitwise) {
-  Simulation whole = sheared(0.0);
+  Simulation whole = sheared_dense_scene(0.0);
   whole.run(300);
-  Simulation first = sheared(0.05);
+  Simulation first = sheared_dense_scene(0.05);
   first.run(170);
   ASSERT_TRUE(first.near_list().active());
   Simulation::Snapshot s = first.snapshot();
-  Simulation resumed = sheared(0.05);
+  Simulation resumed = sheared_dense_scene(0.05);
   resumed.restore(std::move(s));
   EXPECT_FALSE(resumed.near_list().active());
   resumed.run(130);
@@ -286,7 +263,7 @@ TEST(NearList, APairDroppedAgainIsCaughtByTheNextCheck) {
 }
 
 TEST(NearList, PruneKeepsWhatCanTouchInTheVerletListsOrder) {
-  Simulation sim = sheared(0.0);
+  Simulation sim = sheared_dense_scene(0.0);
   sim.run(60);
   VerletList full = sim.verlet_list();
   const Particles& p = sim.particles();

@@ -15,6 +15,24 @@
 
 namespace dstmd::test {
 
+Simulation sheared_dense_scene(double near_skin, std::int64_t min_lifetime, double rate,
+                               double v) {
+  static const Scene relaxed = relaxed_scene(40, 40, 1.15, 0.0, 0.0, 5, 1500);
+  Scene scene = relaxed;
+  for (std::size_t a = 0; a < scene.particles.size(); ++a) {
+    scene.particles.vx[a] = v * std::sin(1.3 * a) + rate * scene.particles.y[a];
+    scene.particles.vy[a] = v * std::cos(0.7 * a);
+    scene.particles.omega[a] = v * std::sin(2.1 * a);
+  }
+  EngineSettings s;
+  s.law = ContactLaw{1.0, 0.5, 1.0, 1.0, 0.5, true, true};
+  s.neighbours.skin = 0.2;
+  s.neighbours.near_skin = near_skin;
+  s.neighbours.near_min_lifetime = min_lifetime;
+  s.neighbours.sort_every = 3;
+  return Simulation(scene.particles, LeesEdwardsBox(scene.lx, scene.ly, rate, 0.05), s);
+}
+
 std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::ostringstream s;

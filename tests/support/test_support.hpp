@@ -68,6 +68,14 @@ Scene relaxed_scene(int nx, int ny, double spacing, double v, double w, std::uin
 /// Uniform random disks (overlaps allowed) for geometry-only tests.
 Scene random_scene(std::size_t n, double lx, double ly, std::uint64_t seed);
 
+/// A relaxed 40 x 40 dense scene (~3700 pairs, several particle chunks, so two threads
+/// split the work) sheared at `rate` with random velocities and spins of size v, the paper's
+/// contact law with mu 0.5, skin 0.2, re-sorting every 3rd build; `near_skin` 0: the kernels
+/// always run on the whole Verlet list; `min_lifetime` 0: prune however short the near
+/// lists live (NearList::paused).
+Simulation sheared_dense_scene(double near_skin, std::int64_t min_lifetime = 0,
+                               double rate = 2e-3, double v = 2e-3);
+
 /// The whole file as bytes ("" if it cannot be read).
 std::string read_file(const std::string& path);
 
