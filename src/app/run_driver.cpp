@@ -6,9 +6,9 @@
 //   appends to, only then open the outputs, then the run loop (run_loop.hpp) of one stage.
 // - Step n0 outputs: after sim.setup() (LAMMPS's run setup, forces without a history
 //   update) the dump frame holds the setup forces as LAMMPS's step-0 dump does; the
-//   observables row comes from a second history-free force pass with the hook, which
-//   recomputes the same forces (same state, same history, no rebuild in between); strips
-//   and particles at n0 from a third one, on a snapshot (sampler.hpp).
+//   observables, strips and particles at n0 come from a second history-free force pass
+//   with their hooks (sampler.hpp), which recomputes the same forces (same state, same
+//   history, no rebuild in between).
 // - A generated packing starts with the affine profile vx = rate * y, as the reference
 //   start.in (`velocity all ramp vx 0 rate*Ly y 0 Ly`) gives start.data.
 // - The run's first step n0 is the box origin step (data-file timestep or 0); a checkpoint
@@ -75,7 +75,7 @@ void require_stable_dt(const RunProfile& p, const ContactStability& s,
 constexpr double kNetworkDtMargin = 0.9;
 
 /// integrate.dt must be below kNetworkDtMargin x the limit of the stiffest mode of the
-/// initial contact network; found on a copy (nothing of sim changes, nothing is written).
+/// initial contact network (network_stability.hpp).
 void require_stable_network_dt(const RunProfile& p, const NetworkStability& net,
                                const ContactStability& one) {
   const double limit = kNetworkDtMargin * net.dt_limit();
@@ -95,10 +95,8 @@ void require_stable_network_dt(const RunProfile& p, const NetworkStability& net,
                   one.normal.contact_time(), one.normal.contact_time() / p.dt));
 }
 
-/// Steps are counted in int64 but checkpoints store them as doubles: the run's last step
-/// must stay within +-2^53 (exact), and first + steps must not overflow.
-constexpr std::int64_t kMaxStep = std::int64_t{1} << 53;
-
+/// The run's last step must stay within +-kMaxStep (lees_edwards_box.hpp), and first +
+/// steps must not overflow.
 std::int64_t checked_last_step(const RunProfile& p, std::int64_t first, const std::string& from) {
   if (first < -kMaxStep || first > kMaxStep || p.steps > kMaxStep - first)
     throw profile_error(p, "run.steps",
@@ -456,17 +454,17 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
               std::move(sinks));
   if (options.resume) stage.prepare_resume(sim, sim.step_count(), error);
   const ContactStability one = lightest_contact_stability(sim.particles(), p.law, p.inertia, 0.0);
-  const NetworkStability net = probe_network_stability(sim);
+  // LAMMPS's run setup (a fresh start; a checkpoint holds its forces): the list and forces
+  // of the initial state, whose contacts give the network's limit. Writes nothing.
+  if (!sim.forces_valid()) sim.setup();
+  const NetworkStability net = network_stability(sim);
   require_stable_network_dt(p, net, one);
   if (options.log) log_scene(*options.log, p, sim, stage, start.description, net);
 
   // Nothing before this point has written anything.
   stage.open(sim, mode);
   RunLoop loop(sim, stage);
-  if (!options.resume) {
-    sim.setup();
-    loop.record_initial_state();
-  }
+  if (!options.resume) loop.record_initial_state();
   const std::int64_t loop_first = sim.step_count();
   ProgressLog progress(options.log, sim, options.calibration_steps);
   progress.start(stage.last());

@@ -333,11 +333,4 @@ NetworkStability network_stability(const Simulation& sim, const NetworkStability
                            sim.settings().inertia, sim.settings().viscous_damping, options);
 }
 
-NetworkStability probe_network_stability(const Simulation& sim,
-                                         const NetworkStabilityOptions& options) {
-  Simulation copy(sim.particles(), sim.box(), sim.settings(), sim.step_count());
-  copy.setup();
-  return network_stability(copy, options);
-}
-
 }  // namespace dstmd

@@ -87,9 +87,4 @@ NetworkStability network_stability(const Particles& p, const VerletList& list,
 NetworkStability network_stability(const Simulation& sim,
                                    const NetworkStabilityOptions& options = {});
 
-/// The network of sim's current state, found on a copy that runs setup(): sim itself is
-/// not touched (its list builds, sorting and outputs stay as they were).
-NetworkStability probe_network_stability(const Simulation& sim,
-                                         const NetworkStabilityOptions& options = {});
-
 }  // namespace dstmd
