@@ -37,6 +37,7 @@ find_path(DSTMD_XSIMD_INCLUDE xsimd/xsimd.hpp REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(toml11 REQUIRED)
 find_package(fmt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 
 # Flags of dstmd's own code (library, CLI, tests, benchmarks), never of a consumer's: the
 # contact arithmetic stays IEEE (no FMA contraction) so that it matches LAMMPS and every
@@ -73,7 +74,18 @@ foreach(src ${DSTMD_WIDE_SOURCES})
   endif()
 endforeach()
 
-add_library(dstmd_lib STATIC ${DSTMD_KERNEL_SOURCES} ${DSTMD_LIB_SOURCES} ${DSTMD_WIDE_SOURCES})
+# The commit of the build (sweep manifests record it), refreshed at every build.
+set(DSTMD_COMMIT_SOURCE ${PROJECT_BINARY_DIR}/generated/commit_id.cpp)
+set(DSTMD_COMMIT_ARGS -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${DSTMD_COMMIT_SOURCE}
+                      -DVERSION=${PROJECT_VERSION}
+                      -P ${PROJECT_SOURCE_DIR}/cmake/commit_id.cmake)
+execute_process(COMMAND ${CMAKE_COMMAND} ${DSTMD_COMMIT_ARGS})
+add_custom_target(dstmd_commit_id COMMAND ${CMAKE_COMMAND} ${DSTMD_COMMIT_ARGS}
+                  BYPRODUCTS ${DSTMD_COMMIT_SOURCE} VERBATIM)
+
+add_library(dstmd_lib STATIC ${DSTMD_KERNEL_SOURCES} ${DSTMD_LIB_SOURCES} ${DSTMD_WIDE_SOURCES}
+                             ${DSTMD_COMMIT_SOURCE})
+add_dependencies(dstmd_lib dstmd_commit_id)
 add_library(dstmd::dstmd ALIAS dstmd_lib)
 set_target_properties(dstmd_lib PROPERTIES OUTPUT_NAME dstmd EXPORT_NAME dstmd
                                            POSITION_INDEPENDENT_CODE ON)
@@ -86,11 +98,12 @@ target_include_directories(dstmd_lib SYSTEM PUBLIC $<BUILD_INTERFACE:${DSTMD_XSI
 # What a consumer needs: OpenMP (simulation.hpp includes <omp.h> and its templates hold
 # OpenMP loops) and the xsimd headers (aligned_vector.hpp, kernels), both PUBLIC; fmt is
 # compiled code the static library calls, so it is link-only (exported as LINK_ONLY and
-# found by dstmdConfig.cmake). Eigen and toml11 are header-only and used by .cpp files
-# only: nothing of them is left in libdstmd.a's link interface (BUILD_INTERFACE).
+# found by dstmdConfig.cmake). Eigen, toml11 and nlohmann_json are header-only and used by
+# .cpp files only: nothing of them is left in libdstmd.a's link interface (BUILD_INTERFACE).
 target_link_libraries(dstmd_lib PUBLIC OpenMP::OpenMP_CXX
                                 PRIVATE $<BUILD_INTERFACE:Eigen3::Eigen>
                                         $<BUILD_INTERFACE:toml11::toml11> fmt::fmt
+                                        $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>
                                         $<BUILD_INTERFACE:dstmd_build_flags>)
 
 if(DSTMD_BUILD_CLI)

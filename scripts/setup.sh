@@ -8,7 +8,7 @@ if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 $SUDO apt-get update
 $SUDO apt-get install -y --no-install-recommends \
   build-essential cmake g++ \
-  libeigen3-dev libxsimd-dev libtoml11-dev libcli11-dev libfmt-dev \
+  libeigen3-dev libxsimd-dev libtoml11-dev libcli11-dev libfmt-dev nlohmann-json3-dev \
   libgtest-dev libbenchmark-dev libomp-dev \
   lammps openmpi-bin
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release

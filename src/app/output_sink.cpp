@@ -18,7 +18,7 @@ std::int64_t multiple_at_or_below(std::int64_t a, std::int64_t b) {
 std::optional<std::int64_t> OutputSchedule::next(std::int64_t after, std::int64_t last) const {
   std::optional<std::int64_t> n;
   if (every > 0) {
-    const std::int64_t m = multiple_at_or_below(after, every) + every;
+    const std::int64_t m = multiple_at_or_below(after - origin, every) + every + origin;
     if (m <= last) n = m;
   }
   if (at_last && after < last && (!n || last < *n)) n = last;
@@ -27,7 +27,7 @@ std::optional<std::int64_t> OutputSchedule::next(std::int64_t after, std::int64_
 
 std::optional<std::int64_t> OutputSchedule::last_due(std::int64_t first, std::int64_t step) const {
   if (every <= 0) return std::nullopt;
-  const std::int64_t m = multiple_at_or_below(step, every);
+  const std::int64_t m = multiple_at_or_below(step - origin, every) + origin;
   if (m < first || (m == first && !at_first)) return std::nullopt;
   return m;
 }

@@ -21,6 +21,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <set>
 #include <sstream>
@@ -56,15 +57,25 @@ const std::vector<SectionSchema>& schema() {
       {"shear", {"rate"}},
       {"neighbour", {"skin", "near_skin", "sort_every"}},
       {"run", {"steps", "threads"}},
-      {"output.dump", {"file", "every", "columns"}},
-      {"output.observables", {"file", "every"}},
-      {"output.strips", {"file", "every", "width"}},
-      {"output.particles", {"file", "every"}},
-      {"output.checkpoint", {"file", "every"}},
+      {"output.dump", {"file", "every", "every_strain", "every_gamma", "columns"}},
+      {"output.observables", {"file", "every", "every_strain", "every_gamma"}},
+      {"output.strips", {"file", "every", "every_strain", "every_gamma", "width"}},
+      {"output.particles", {"file", "every", "every_strain", "every_gamma"}},
+      {"output.checkpoint", {"file", "every", "every_strain", "every_gamma"}},
       {"output.data", {"file"}},
+      {"sweep", {"rates", "from", "to", "per_decade", "strain", "directory",
+                 "checkpoint_minutes"}},
+      // Its keys are the dotted profile keys it varies (read_ensemble), besides "combine".
+      {"ensemble", {"combine"}},
   };
   return s;
 }
+
+/// The file name each output of a sweep stage has when its table gives none.
+const std::map<std::string, std::string> kStageFileDefaults = {
+    {"output.dump", "traj.dump"},          {"output.observables", "observables.csv"},
+    {"output.strips", "strips.csv"},       {"output.particles", "particles.csv"},
+    {"output.data", "final.data"}};
 
 const std::vector<std::string> kPackingKeys = {
     "n", "phi", "size_ratio", "small_fraction", "small_radius", "seed", "aspect"};
@@ -457,6 +468,22 @@ const Interval kAnyFinite{};
 const Interval kPositive{0.0, std::numeric_limits<double>::infinity(), true, true};
 const Interval kNonNegative{0.0, std::numeric_limits<double>::infinity(), false, true};
 
+/// The varied keys of an [ensemble] table by dotted name, "combine" excepted: keys may be
+/// written quoted ("system.seed" = [...]) or dotted (system.seed = [...]).
+std::map<std::string, const Value*> ensemble_axes(const Value& table) {
+  std::map<std::string, const Value*> axes;
+  std::function<void(const Value&, const std::string&)> walk = [&](const Value& v,
+                                                                   const std::string& key) {
+    if (v.is_table()) {
+      for (const auto& [k, c] : v.as_table()) walk(c, key.empty() ? k : key + "." + k);
+    } else if (key != "combine") {
+      axes[key] = &v;
+    }
+  };
+  walk(table, "");
+  return axes;
+}
+
 class Validator {
  public:
   Validator(std::string profile_name, std::string base_dir, RunProfile& out)
@@ -490,8 +517,6 @@ class Validator {
                            double fallback, double lammps_default, const Interval& range) const;
   std::int64_t integer(const Value* table, const std::string& section, const std::string& key,
                        std::int64_t fallback, std::int64_t lo, std::int64_t hi) const;
-  std::int64_t required_integer(const Value* table, const std::string& section,
-                                const std::string& key, std::int64_t lo, std::int64_t hi) const;
   /// Fails unless [section] key is written (in the file or by --set).
   void require_key(const Value* table, const std::string& section, const std::string& key,
                    const std::string& expected) const;
@@ -504,7 +529,17 @@ class Validator {
 
   void read_system(const Value& doc);
   void read_contact(const Value& doc);
+  void read_sweep(const Value& doc);
+  void read_ensemble(const Value& doc);
   void read_outputs(const Value& doc);
+  /// `every` (steps) or one of every_strain / every_gamma, exactly one of them.
+  void read_spacing(const Value* t, const std::string& section, std::int64_t& every,
+                    StrainSpacing& spacing) const;
+  /// An output's file: resolved against base_dir; in a sweep a bare name inside the stage
+  /// directory, by default kStageFileDefaults.
+  std::string output_file(const Value* t, const std::string& section) const;
+  /// In a sweep profile `section.key` must not be written (the sweep sets it).
+  void refuse_in_sweep(const Value& doc, const std::string& dotted, const std::string& why) const;
   void check_distinct_files();
   void read_strip_width(const Value& v, OutputStrips& s) const;
 
@@ -568,6 +603,7 @@ void Validator::check_structure(const Value& doc) {
   for (const auto& s : schema()) {
     const Value* t = lookup(doc, s.name);
     if (!t || !t->is_table()) continue;
+    if (s.name == "ensemble") continue;  // free keys: read_ensemble checks them
     for (const auto& [key, v] : t->as_table()) {
       if (std::find(s.keys.begin(), s.keys.end(), key) == s.keys.end())
         problems.push_back({&v, s.name + "." + key,
@@ -703,17 +739,6 @@ std::int64_t Validator::integer(const Value* table, const std::string& section,
   return v ? as_integer(*v, section + "." + key, lo, hi) : fallback;
 }
 
-std::int64_t Validator::required_integer(const Value* table, const std::string& section,
-                                         const std::string& key, std::int64_t lo,
-                                         std::int64_t hi) const {
-  const Value* v = get(table, section, key);
-  if (!v)
-    fail(*table, section + "." + key,
-         "missing key '" + key + "' in [" + section + "] (an integer >= " + std::to_string(lo) +
-             ")");
-  return as_integer(*v, section + "." + key, lo, hi);
-}
-
 void Validator::require_key(const Value* table, const std::string& section,
                             const std::string& key, const std::string& expected) const {
   if (get(table, section, key)) return;
@@ -811,11 +836,10 @@ void Validator::read_contact(const Value& doc) {
 }
 
 void Validator::read_outputs(const Value& doc) {
-  const std::int64_t max64 = std::numeric_limits<std::int64_t>::max();
   if (const Value* t = lookup(doc, "output.dump")) {
     OutputDump d;
-    d.file = required_file(t, "output.dump", "file");
-    d.every = required_integer(t, "output.dump", "every", 1, max64);
+    d.file = output_file(t, "output.dump");
+    read_spacing(t, "output.dump", d.every, d.spacing);
     if (const Value* cols = child(*t, "columns")) {
       if (!cols->is_array() || cols->as_array().empty())
         fail(*cols, "output.dump.columns",
@@ -845,32 +869,190 @@ void Validator::read_outputs(const Value& doc) {
   }
   if (const Value* t = lookup(doc, "output.observables")) {
     OutputSeries s;
-    s.file = required_file(t, "output.observables", "file");
-    s.every = required_integer(t, "output.observables", "every", 1, max64);
+    s.file = output_file(t, "output.observables");
+    read_spacing(t, "output.observables", s.every, s.spacing);
     out_.observables = s;
   }
   if (const Value* t = lookup(doc, "output.strips")) {
     OutputStrips s;
-    s.file = required_file(t, "output.strips", "file");
-    s.every = required_integer(t, "output.strips", "every", 1, max64);
+    s.file = output_file(t, "output.strips");
+    read_spacing(t, "output.strips", s.every, s.spacing);
     if (const Value* w = child(*t, "width")) read_strip_width(*w, s);
     out_.strips = s;
   }
   if (const Value* t = lookup(doc, "output.particles")) {
     OutputParticles s;
-    s.file = required_file(t, "output.particles", "file");
-    s.every = required_integer(t, "output.particles", "every", 1, max64);
+    s.file = output_file(t, "output.particles");
+    read_spacing(t, "output.particles", s.every, s.spacing);
     out_.particles = s;
   }
   if (const Value* t = lookup(doc, "output.checkpoint")) {
     OutputCheckpoint c;
-    c.file = required_file(t, "output.checkpoint", "file");
-    c.every = required_integer(t, "output.checkpoint", "every", 1, max64);
+    c.file = output_file(t, "output.checkpoint");
+    read_spacing(t, "output.checkpoint", c.every, c.spacing);
     out_.checkpoint = c;
   }
   if (const Value* t = lookup(doc, "output.data")) {
-    out_.final_data = required_file(t, "output.data", "file");
+    out_.final_data = output_file(t, "output.data");
   }
+}
+
+void Validator::read_spacing(const Value* t, const std::string& section, std::int64_t& every,
+                             StrainSpacing& spacing) const {
+  const std::vector<std::string> keys = {"every", "every_strain", "every_gamma"};
+  const Value* given = nullptr;
+  std::string given_key;
+  for (const auto& k : keys) {
+    const Value* v = get(t, section, k);
+    if (!v) continue;
+    if (given)
+      fail(*v, section + "." + k,
+           "give one of every (steps), every_strain (true strain) or every_gamma (boundary "
+           "displacement in small diameters), not both " + given_key + " and " + k);
+    given = v;
+    given_key = k;
+  }
+  if (!given)
+    fail(*t, section + ".every",
+         "missing key 'every' in [" + section + "] (an integer >= 1: steps between records; "
+         "or every_strain / every_gamma: the spacing in strain)");
+  if (given_key == "every") {
+    every = as_integer(*given, section + ".every", 1, std::numeric_limits<std::int64_t>::max());
+    return;
+  }
+  const double x = number(t, section, given_key, 0.0, kPositive);
+  (given_key == "every_strain" ? spacing.strain : spacing.gamma) = x;
+}
+
+std::string Validator::output_file(const Value* t, const std::string& section) const {
+  if (!out_.sweep) return required_file(t, section, "file");
+  const Value* v = get(t, section, "file");
+  if (!v) return kStageFileDefaults.at(section);
+  if (!v->is_string() || v->as_string().str.empty())
+    fail(*v, section + ".file", "expected a non-empty string (a file name), got " + describe(*v));
+  const std::string& name = v->as_string().str;
+  if (name.find('/') != std::string::npos || name == "." || name == "..")
+    fail(*v, section + ".file",
+         "in a sweep every output is a file in each stage's directory: give a bare file name "
+         "(\"" + kStageFileDefaults.at(section) + "\"), got " + describe(*v));
+  return name;
+}
+
+void Validator::refuse_in_sweep(const Value& doc, const std::string& dotted,
+                                const std::string& why) const {
+  if (const Value* v = lookup(doc, dotted)) fail(*v, dotted, why);
+}
+
+void Validator::read_sweep(const Value& doc) {
+  const Value* t = lookup(doc, "sweep");
+  if (!t) return;
+  SweepSpec spec;
+  const Value* rates = child(*t, "rates");
+  const Value* from = child(*t, "from");
+  const Value* to = child(*t, "to");
+  const Value* per = child(*t, "per_decade");
+  const char* either =
+      "give either rates = [r1, r2, ...] or from, to and per_decade (log-spaced rates)";
+  if (rates && (from || to || per))
+    fail(*(from ? from : to ? to : per), "sweep." + std::string(from ? "from" : to ? "to" : "per_decade"),
+         either);
+  if (rates) {
+    if (!rates->is_array() || rates->as_array().empty())
+      fail(*rates, "sweep.rates", "expected a non-empty array of rates > 0, got " + describe(*rates));
+    for (const auto& r : rates->as_array()) {
+      const bool numeric = r.is_integer() || r.is_floating();
+      const double x = r.is_integer() ? static_cast<double>(r.as_integer())
+                                      : (r.is_floating() ? r.as_floating() : 0.0);
+      if (!numeric || !std::isfinite(x) || !(x > 0))
+        fail(r, "sweep.rates", "expected rates > 0, got " + describe(r));
+      spec.rates.push_back(x);
+    }
+  } else {
+    if (!from || !to || !per)
+      fail(*t, "sweep." + std::string(!from ? "from" : !to ? "to" : "per_decade"),
+           std::string("missing key: ") + either);
+    const double f = number(t, "sweep", "from", 0.0, kPositive);
+    const double e = number(t, "sweep", "to", 0.0, kPositive);
+    const double k = number(t, "sweep", "per_decade", 0.0, kPositive);
+    try {
+      spec.rates = log_spaced_rates(f, e, k);
+    } catch (const std::invalid_argument& ex) {
+      fail(*to, "sweep.to", ex.what());
+    }
+  }
+  constexpr std::size_t kMaxStages = 1000;
+  if (spec.rates.size() > kMaxStages)
+    fail(rates ? *rates : *per, rates ? "sweep.rates" : "sweep.per_decade",
+         "a sweep has at most " + std::to_string(kMaxStages) + " stages, got " +
+             std::to_string(spec.rates.size()));
+  spec.strain = number(t, "sweep", "strain", spec.strain, kPositive);
+  spec.checkpoint_minutes =
+      number(t, "sweep", "checkpoint_minutes", spec.checkpoint_minutes, kPositive);
+  if (const Value* d = child(*t, "directory")) {
+    if (!d->is_string() || d->as_string().str.empty())
+      fail(*d, "sweep.directory", "expected a non-empty string (a directory), got " + describe(*d));
+    spec.directory = resolve(d->as_string().str);
+  } else {
+    // The profile's file name without .toml, beside it; "sweep" for the embedded profile.
+    const fs::path profile(name_);
+    const bool file = name_ != kEmbeddedProfileName && profile.has_filename();
+    spec.directory = resolve(file ? profile.stem().string() : std::string("sweep"));
+  }
+  out_.sweep = spec;
+  const std::string why = " is set by [sweep] for each stage; remove it from the profile";
+  refuse_in_sweep(doc, "shear.rate", "in a sweep the shear rate" + why + " (sweep.rates)");
+  refuse_in_sweep(doc, "run.steps",
+                  "in a sweep the number of steps" + why + " (sweep.strain: true strain per stage)");
+  refuse_in_sweep(doc, "output.checkpoint",
+                  "a sweep writes its own checkpoints (every sweep.checkpoint_minutes of wall "
+                  "time, at each stage's end and on SIGINT/SIGTERM): remove [output.checkpoint]");
+}
+
+void Validator::read_ensemble(const Value& doc) {
+  const Value* t = lookup(doc, "ensemble");
+  if (!t) return;
+  if (!out_.sweep)
+    fail(*t, "ensemble", "an [ensemble] varies the members of a sweep: add a [sweep] table");
+  EnsembleSpec spec;
+  spec.product = choice(t, "ensemble", "combine", "product", {"product", "list"}) == "product";
+  const std::map<std::string, const Value*> axes = ensemble_axes(*t);
+  if (axes.empty())
+    fail(*t, "ensemble",
+         "an [ensemble] needs at least one varied key, e.g. \"system.seed\" = [1, 2, 3]");
+  for (const auto& [key, v] : axes) {
+    const std::string dotted = "ensemble." + key;
+    const std::size_t dot = key.rfind('.');
+    const std::string section = dot == std::string::npos ? "" : key.substr(0, dot);
+    const std::string name = dot == std::string::npos ? key : key.substr(dot + 1);
+    const auto sec = std::find_if(schema().begin(), schema().end(),
+                                  [&](const SectionSchema& s) { return s.name == section; });
+    if (sec == schema().end() || section == "ensemble" ||
+        std::find(sec->keys.begin(), sec->keys.end(), name) == sec->keys.end())
+      fail(*v, dotted,
+           "an ensemble varies profile keys written as \"section.key\" (\"system.seed\", "
+           "\"system.phi\", \"contact.mu\"); '" + key + "' is not one");
+    if (key == "sweep.directory")
+      fail(*v, dotted, "every member has its own directory inside sweep.directory");
+    if (!v->is_array() || v->as_array().empty())
+      fail(*v, dotted, "expected a non-empty array of the member values, got " + describe(*v));
+    EnsembleAxis axis;
+    axis.key = key;
+    for (const auto& e : v->as_array()) axis.values.push_back(emit_value(e));
+    if (!spec.product && !spec.axes.empty() &&
+        axis.values.size() != spec.axes.front().values.size())
+      fail(*v, dotted,
+           "with combine = \"list\" every array has one value per member: " +
+               std::to_string(axis.values.size()) + " values here, " +
+               std::to_string(spec.axes.front().values.size()) + " for " + spec.axes.front().key);
+    spec.axes.push_back(std::move(axis));
+  }
+  constexpr std::size_t kMaxMembers = 100000;
+  double count = 1;
+  for (const auto& a : spec.axes) count *= spec.product ? static_cast<double>(a.values.size()) : 1;
+  if (!spec.product) count = static_cast<double>(spec.axes.front().values.size());
+  if (count > static_cast<double>(kMaxMembers))
+    fail(*t, "ensemble", "an ensemble has at most " + std::to_string(kMaxMembers) + " members");
+  out_.ensemble = spec;
 }
 
 void Validator::read_strip_width(const Value& v, OutputStrips& s) const {
@@ -945,6 +1127,8 @@ void Validator::run(const Value& doc) {
   record_origins(doc, "");
   read_system(doc);
   read_contact(doc);
+  read_sweep(doc);
+  read_ensemble(doc);
   const Value* integ = lookup(doc, "integrate");
   out_.dt = number(integ, "integrate", "dt", out_.dt, kPositive);
   out_.inertia = choice(integ, "integrate", "inertia", "disc", {"disc", "sphere"}) == "disc"
@@ -981,6 +1165,7 @@ void Validator::run(const Value& doc) {
   check_distinct_files();
   // Written explicitly (checked last, so that a wrong value elsewhere is named first): a
   // forgotten rate must not run an unsheared box, a forgotten steps must not run 0 steps.
+  if (out_.sweep) return;  // a sweep sets both for each stage
   require_key(lookup(doc, "shear"), "shear", "rate", "a finite number, 0 for no shear");
   require_key(run, "run", "steps", "an integer >= 0");
 }
@@ -995,8 +1180,26 @@ std::string emit_document(const Value& doc) {
     s += "[" + sec.name + "]\n";
     for (const auto& k : sec.keys)
       if (const Value* v = child(*t, k)) s += k + " = " + emit_value(*v) + "\n";
+    if (sec.name == "ensemble") {
+      // The varied keys, quoted, in key order.
+      for (const auto& [k, v] : ensemble_axes(*t)) s += quote(k) + " = " + emit_value(*v) + "\n";
+    }
   }
   return s;
+}
+
+/// Remove the dotted key or section `dotted` from doc (nothing if absent).
+void remove_dotted(Value& doc, const std::string& dotted) {
+  const std::vector<std::string> seg = split(dotted, '.');
+  Value* t = &doc;
+  for (std::size_t k = 0; k + 1 < seg.size(); ++k) {
+    if (!t->is_table()) return;
+    auto& tab = t->as_table();
+    const auto it = tab.find(seg[k]);
+    if (it == tab.end()) return;
+    t = &it->second;
+  }
+  if (t->is_table()) t->as_table().erase(seg.back());
 }
 
 void flatten(const Value& v, const std::string& dotted, std::map<std::string, const Value*>& out) {
@@ -1041,7 +1244,82 @@ RunProfile parse_profile(const std::string& text, const std::string& name,
                    .string();
   Validator(name, p.base_dir, p).run(doc);
   p.text = emit_document(doc);
+  if (p.ensemble) ensemble_members(p);  // every member's values checked now
   return p;
+}
+
+RunProfile derive_profile(const RunProfile& profile, const std::vector<std::string>& removed,
+                          const std::vector<std::string>& overrides) {
+  Value doc = parse_toml(profile.text, profile.source);
+  for (const auto& r : removed) remove_dotted(doc, r);
+  for (const auto& o : overrides) apply_override(doc, o);
+  RunProfile p;
+  p.source = profile.source;
+  p.base_dir = profile.base_dir;
+  Validator(profile.source, p.base_dir, p).run(doc);
+  p.text = emit_document(doc);
+  return p;
+}
+
+std::vector<RunProfile> ensemble_members(const RunProfile& profile) {
+  std::vector<RunProfile> members;
+  if (!profile.ensemble || !profile.sweep) return members;
+  const EnsembleSpec& e = *profile.ensemble;
+  for (std::size_t i = 0; i < e.members(); ++i) {
+    const auto settings = e.member(i);
+    std::vector<std::string> overrides;
+    std::string label;
+    for (const auto& [key, value] : settings) {
+      overrides.push_back(key + "=" + value);
+      label += (label.empty() ? "" : ", ") + key + " = " + value;
+    }
+    char name[32];
+    std::snprintf(name, sizeof name, "member-%04zu", i);
+    overrides.push_back("sweep.directory=" +
+                        toml_string((fs::path(profile.sweep->directory) / name).string()));
+    try {
+      RunProfile m = derive_profile(profile, {"ensemble"}, overrides);
+      m.member_index = i;
+      m.member_label = label;
+      members.push_back(std::move(m));
+    } catch (const InputError& err) {
+      throw profile_error(profile, "ensemble." + (settings.empty() ? std::string() : settings.front().first),
+                          "ensemble member " + std::to_string(i) + " (" + label +
+                              "): " + err.what());
+    }
+  }
+  return members;
+}
+
+std::string toml_string(const std::string& s) { return quote(s); }
+
+namespace {
+
+/// One output's spacing resolved (nothing for one given in steps).
+void resolve_one(const RunProfile& p, const std::string& section, std::int64_t& every,
+                 const StrainSpacing& spacing, double rate, double ly, double d_small) {
+  if (!spacing.given()) return;
+  every = spacing.steps(rate, p.dt, ly, d_small);
+  if (every == 0)
+    throw profile_error(p, section + (spacing.strain > 0 ? ".every_strain" : ".every_gamma"),
+                        "a spacing in strain needs a shear rate other than 0; give every (steps)");
+}
+
+}  // namespace
+
+void resolve_spacing(RunProfile& p, double rate, double ly, double d_small) {
+  if (p.dump) resolve_one(p, "output.dump", p.dump->every, p.dump->spacing, rate, ly, d_small);
+  if (p.observables)
+    resolve_one(p, "output.observables", p.observables->every, p.observables->spacing, rate, ly,
+                d_small);
+  if (p.strips)
+    resolve_one(p, "output.strips", p.strips->every, p.strips->spacing, rate, ly, d_small);
+  if (p.particles)
+    resolve_one(p, "output.particles", p.particles->every, p.particles->spacing, rate, ly,
+                d_small);
+  if (p.checkpoint)
+    resolve_one(p, "output.checkpoint", p.checkpoint->every, p.checkpoint->spacing, rate, ly,
+                d_small);
 }
 
 RunProfile load_profile(const std::string& path, const std::vector<std::string>& overrides) {
@@ -1092,33 +1370,53 @@ std::string resolved_profile_toml(const RunProfile& p) {
     << "\ndamping = " << (c.mass_weighted_damping ? "\"mass-weighted\"" : "\"raw\"") << "\n";
   s << "\n[integrate]\ndt = " << format_double(p.dt)
     << "\ninertia = " << (p.inertia == InertiaShape::disc ? "\"disc\"" : "\"sphere\"") << "\n";
-  s << "\n[shear]\nrate = " << format_double(p.rate) << "\n";
+  if (!p.sweep) s << "\n[shear]\nrate = " << format_double(p.rate) << "\n";
   s << "\n[neighbour]\nskin = " << format_double(p.skin)
     << "\nnear_skin = " << format_double(p.near_skin) << "\nsort_every = " << p.sort_every
     << "\n";
-  s << "\n[run]\nsteps = " << p.steps << "\nthreads = " << p.threads << "\n";
+  s << "\n[run]\n";
+  if (!p.sweep) s << "steps = " << p.steps << "\n";
+  s << "threads = " << p.threads << "\n";
+  // A periodic output's spacing as given: steps, or a strain.
+  const auto spacing = [](std::int64_t every, const StrainSpacing& sp) {
+    if (sp.strain > 0) return "every_strain = " + format_double(sp.strain) + "\n";
+    if (sp.gamma > 0) return "every_gamma = " + format_double(sp.gamma) + "\n";
+    return "every = " + std::to_string(every) + "\n";
+  };
   if (p.dump) {
     std::vector<std::string> cols;
     for (const auto& col : p.dump->columns) cols.push_back(quote(col));
-    s << "\n[output.dump]\nfile = " << quote(p.dump->file) << "\nevery = " << p.dump->every
-      << "\ncolumns = [" << join(cols, ", ") << "]\n";
+    s << "\n[output.dump]\nfile = " << quote(p.dump->file) << "\n"
+      << spacing(p.dump->every, p.dump->spacing) << "columns = [" << join(cols, ", ") << "]\n";
   }
   if (p.observables)
-    s << "\n[output.observables]\nfile = " << quote(p.observables->file)
-      << "\nevery = " << p.observables->every << "\n";
+    s << "\n[output.observables]\nfile = " << quote(p.observables->file) << "\n"
+      << spacing(p.observables->every, p.observables->spacing);
   if (p.strips)
-    s << "\n[output.strips]\nfile = " << quote(p.strips->file) << "\nevery = " << p.strips->every
-      << "\nwidth = "
+    s << "\n[output.strips]\nfile = " << quote(p.strips->file) << "\n"
+      << spacing(p.strips->every, p.strips->spacing) << "width = "
       << (p.strips->width_in_radii ? quote(format_number(p.strips->width) + "R")
                                    : format_double(p.strips->width))
       << "\n";
   if (p.particles)
-    s << "\n[output.particles]\nfile = " << quote(p.particles->file)
-      << "\nevery = " << p.particles->every << "\n";
+    s << "\n[output.particles]\nfile = " << quote(p.particles->file) << "\n"
+      << spacing(p.particles->every, p.particles->spacing);
   if (p.checkpoint)
-    s << "\n[output.checkpoint]\nfile = " << quote(p.checkpoint->file)
-      << "\nevery = " << p.checkpoint->every << "\n";
+    s << "\n[output.checkpoint]\nfile = " << quote(p.checkpoint->file) << "\n"
+      << spacing(p.checkpoint->every, p.checkpoint->spacing);
   if (p.final_data) s << "\n[output.data]\nfile = " << quote(*p.final_data) << "\n";
+  if (p.sweep) {
+    std::vector<std::string> rates;
+    for (const double r : p.sweep->rates) rates.push_back(format_double(r));
+    s << "\n[sweep]\nrates = [" << join(rates, ", ") << "]\nstrain = "
+      << format_double(p.sweep->strain) << "\ndirectory = " << quote(p.sweep->directory)
+      << "\ncheckpoint_minutes = " << format_double(p.sweep->checkpoint_minutes) << "\n";
+  }
+  if (p.ensemble) {
+    s << "\n[ensemble]\ncombine = " << (p.ensemble->product ? "\"product\"" : "\"list\"") << "\n";
+    for (const auto& a : p.ensemble->axes)
+      s << quote(a.key) << " = [" << join(a.values, ", ") << "]\n";
+  }
   return s.str();
 }
 

@@ -8,9 +8,12 @@
 
 namespace dstmd {
 
-Stage::Stage(std::int64_t first, std::int64_t last, std::vector<std::unique_ptr<OutputSink>> sinks)
+Stage::Stage(std::int64_t first, std::int64_t last, std::vector<std::unique_ptr<OutputSink>> sinks,
+             RecordAlignment alignment)
     : first_(first), last_(last), sinks_(std::move(sinks)) {
   if (last < first) throw std::invalid_argument("Stage: last step before the first");
+  if (alignment == RecordAlignment::stage_start)
+    for (const auto& s : sinks_) s->align_schedule(first);
 }
 
 void check_output_locations(const std::vector<std::unique_ptr<OutputSink>>& sinks, OpenMode mode,

@@ -1,5 +1,8 @@
 // dstmd command line:
 //   dstmd run [PROFILE.toml] [--set section.key=value]... [--overwrite | --resume] [--threads N]
+//   dstmd sweep PROFILE.toml [--set ...]... [--resume] [--force] [--member I] [--list-members]
+//                            [--threads N]
+//   dstmd status DIR
 //   dstmd profile show [PROFILE.toml] [--set section.key=value]...
 //   dstmd --version
 // Without PROFILE the embedded default profile is used (outputs in the current directory).
@@ -7,28 +10,33 @@
 // "dstmd: error: ..." on stderr), 1 any other failure (a run failure: instability, an output
 // that cannot be written, out of memory; README "Running profiles").
 #include <omp.h>
+#include <sched.h>
+#include <signal.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <exception>
 #include <filesystem>
 #include <iostream>
 #include <new>
+#include <optional>
 #include <string>
 #include <toml.hpp>
 #include <vector>
 
 #include <dstmd/core/input_error.hpp>
 #include <dstmd/app/profile.hpp>
+#include <dstmd/app/ensemble.hpp>
 #include <dstmd/app/run_driver.hpp>
-
-#ifndef DSTMD_VERSION
-#define DSTMD_VERSION "0.1.0"
-#endif
+#include <dstmd/app/sweep.hpp>
+#include <dstmd/app/sweep_manifest.hpp>
+#include <dstmd/app/sweep_status.hpp>
 
 namespace {
 
 std::string version_text() {
-  return std::string("dstmd ") + DSTMD_VERSION + " (toml11 " +
+  return "dstmd " + dstmd::dstmd_version() + " (commit " + dstmd::dstmd_commit() + "; toml11 " +
          std::to_string(TOML11_VERSION_MAJOR) + "." + std::to_string(TOML11_VERSION_MINOR) + "." +
          std::to_string(TOML11_VERSION_PATCH) + ", CLI11 " + CLI11_VERSION + ", OpenMP " +
          std::to_string(_OPENMP) + ")";
@@ -41,6 +49,86 @@ dstmd::RunProfile resolve_profile(const std::string& path, const std::vector<std
     return dstmd::parse_profile(dstmd::embedded_default_profile(), dstmd::kEmbeddedProfileName,
                                 std::filesystem::current_path().string(), sets);
   return dstmd::load_profile(path, sets);
+}
+
+/// SIGINT / SIGTERM: the sweep stops at the next piece boundary with a checkpoint. The
+/// handler resets itself (SA_RESETHAND): a second Ctrl-C ends the process at once.
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+extern "C" void on_stop_signal(int sig) {
+  g_stop_signal = sig;
+  const char msg[] =
+      "\ndstmd: stopping after the current piece with a checkpoint (again to abort without one)\n";
+  const ssize_t ignored = ::write(STDERR_FILENO, msg, sizeof msg - 1);
+  (void)ignored;
+}
+
+void install_stop_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+/// CPUs this process may run on (an MPI launcher binds ranks to cores).
+int allowed_cpus() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) != 0) return 0;
+  return CPU_COUNT(&set);
+}
+
+/// More threads than allowed CPUs turn OpenMP's busy-wait barriers into a 100x slowdown:
+/// capped, with the reason.
+dstmd::RunProfile cap_threads(dstmd::RunProfile p) {
+  const int cpus = allowed_cpus();
+  if (cpus > 0 && p.threads > cpus) {
+    std::cout << "dstmd: run.threads = " << p.threads << " but this process may run on " << cpus
+              << " CPU(s) only (a launcher's binding?): using " << cpus << " thread(s)\n";
+    p.threads = cpus;
+  }
+  return p;
+}
+
+int run_sweep_command(const std::string& path, const std::vector<std::string>& sets, bool resume,
+                      bool force, std::optional<std::size_t> member, bool list_members) {
+  const dstmd::RunProfile profile = dstmd::load_profile(path, sets);
+  if (!profile.sweep)
+    throw dstmd::InputError(profile.source, 0, "sweep",
+                            "no [sweep] table: this profile is a run; use 'dstmd run'");
+  if (list_members) {
+    const std::vector<dstmd::RunProfile> members = dstmd::ensemble_members(profile);
+    std::cout << "members: " << members.size() << "\n";
+    for (const auto& m : members)
+      std::cout << *m.member_index << " " << m.sweep->directory << " " << m.member_label << "\n";
+    return 0;
+  }
+  install_stop_handlers();
+  dstmd::SweepOptions o;
+  o.resume = resume;
+  o.force = force;
+  o.log = &std::cout;
+  o.live_progress = ::isatty(STDOUT_FILENO) == 1;
+  o.stop_requested = [] { return g_stop_signal != 0; };
+  std::cout << "dstmd: sweep profile " << profile.source << "\n";
+  if (!profile.ensemble) {
+    if (member)
+      throw dstmd::InputError(profile.source, 0, "ensemble",
+                              "--member needs an [ensemble] table in the profile");
+    dstmd::run_sweep(cap_threads(profile), o);
+    return 0;
+  }
+  dstmd::EnsembleOptions e;
+  e.sweep = o;
+  e.member = member;
+  e.share = dstmd::rank_share_from_environment();
+  dstmd::RunProfile capped = cap_threads(profile);
+  const dstmd::EnsembleReport r = dstmd::run_ensemble(capped, e);
+  std::cout << "dstmd: " << r.finished << " of the " << r.run.size()
+            << " member(s) this process ran are done" << (r.stopped ? " (stopped)" : "") << "\n";
+  return 0;
 }
 
 }  // namespace
@@ -67,6 +155,28 @@ int main(int argc, char** argv) {
   ow->excludes(rs);
   run->add_option("--threads", threads, "OpenMP threads (sets run.threads)")
       ->check(CLI::Range(0, 65536));
+
+  bool force = false, list_members = false;
+  std::optional<std::size_t> member;
+  std::string status_dir;
+  CLI::App* sweep = app.add_subcommand(
+      "sweep", "run a rate sweep ([sweep]) or an ensemble of them ([ensemble]); resumable");
+  sweep->add_option("profile", profile_path, "profile TOML file with a [sweep] table")
+      ->required();
+  sweep->add_option("--set", sets, "override a profile key: section.key=value (repeatable)")
+      ->allow_extra_args(false);
+  sweep->add_flag("--resume", resume,
+                  "continue from the newest valid checkpoint (or start if nothing was written)");
+  sweep->add_flag("--force", force, "start even if the projected outputs exceed the free disk");
+  sweep->add_option("--member", member, "run only this member of the [ensemble] (0-based)");
+  sweep->add_flag("--list-members", list_members, "print the ensemble's members and exit");
+  sweep->add_option("--threads", threads, "OpenMP threads (sets run.threads)")
+      ->check(CLI::Range(0, 65536));
+
+  CLI::App* status = app.add_subcommand(
+      "status", "summarise a sweep or ensemble directory (exit 0: all done, 3: not yet)");
+  status->add_option("directory", status_dir, "the sweep's or the ensemble's directory")
+      ->required();
 
   CLI::App* profile_cmd = app.add_subcommand("profile", "inspect profiles");
   profile_cmd->require_subcommand(1);
@@ -100,6 +210,11 @@ int main(int argc, char** argv) {
       dstmd::run_profile(profile, options);
       return 0;
     }
+    if (*sweep) {
+      if (threads >= 0) sets.push_back("run.threads=" + std::to_string(threads));
+      return run_sweep_command(profile_path, sets, resume, force, member, list_members);
+    }
+    if (*status) return dstmd::print_status(status_dir, std::cout);
     if (*show) {
       const dstmd::RunProfile profile = resolve_profile(profile_path, sets);
       std::cout << dstmd::resolved_profile_toml(profile);

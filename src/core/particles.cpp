@@ -46,4 +46,11 @@ void Particles::permute(const std::vector<std::uint32_t>& order) {
     permute_one(*a, order, sd);
 }
 
+double smallest_diameter(const Particles& p) {
+  if (p.size() == 0) return 0.0;
+  double r = p.radius[0];
+  for (std::size_t k = 1; k < p.size(); ++k) r = r < p.radius[k] ? r : p.radius[k];
+  return 2.0 * r;
+}
+
 }  // namespace dstmd

@@ -49,14 +49,16 @@ struct StepSample {
 };
 
 /// When a sink writes, over a stage whose state runs from step `first` to step `last`:
-/// every multiple of `every` in (first, last], and also `first` itself with at_first, and
-/// `last` with at_last.
+/// every step origin + k every in (first, last], and also `first` itself with at_first (if
+/// it is one of them), and `last` with at_last. origin 0 gives LAMMPS's multiples of
+/// `every`; a sweep stage sets origin = first, so that every stage samples from its start.
 struct OutputSchedule {
   std::int64_t every = 0;  ///< > 0; 0: no periodic records
   bool at_first = true;    ///< a record of the stage's initial state (dump, observables)
   bool at_last = false;    ///< a record of the stage's final state (checkpoint, final data)
+  std::int64_t origin = 0;
 
-  bool periodic(std::int64_t step) const { return every > 0 && step % every == 0; }
+  bool periodic(std::int64_t step) const { return every > 0 && (step - origin) % every == 0; }
   bool due(std::int64_t step, std::int64_t first, std::int64_t last) const {
     if (step == first) return at_first && periodic(step);
     return (periodic(step) && step <= last) || (at_last && step == last);
@@ -97,6 +99,8 @@ class OutputSink {
   std::string file_key() const { return section_ + ".file"; }
   const std::string& path() const { return path_; }
   const OutputSchedule& schedule() const { return schedule_; }
+  /// Periodic records at origin + k every from now on (Stage: a sweep stage's first step).
+  void align_schedule(std::int64_t origin) { schedule_.origin = origin; }
   /// Step of the last record written or found (resume), if any.
   std::optional<std::int64_t> last_record() const { return last_record_; }
 

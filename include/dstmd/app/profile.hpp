@@ -17,6 +17,8 @@
 #include <vector>
 
 #include <dstmd/app/packing.hpp>
+#include <dstmd/app/strain_spacing.hpp>
+#include <dstmd/app/sweep_spec.hpp>
 #include <dstmd/core/kernel_isa.hpp>
 #include <dstmd/core/contact_law.hpp>
 #include <dstmd/core/input_error.hpp>
@@ -24,14 +26,19 @@
 
 namespace dstmd {
 
+// Every periodic output takes `every` (steps) or a StrainSpacing (every_strain,
+// every_gamma), resolved to `every` by resolve_spacing() once the box is known. In a sweep
+// profile `file` is a bare name inside each stage's directory (a default when not given).
 struct OutputDump {
   std::string file;               ///< absolute path after resolution
-  std::int64_t every = 0;         ///< > 0
+  std::int64_t every = 0;         ///< > 0 (0 until a strain spacing is resolved)
   std::vector<std::string> columns;
+  StrainSpacing spacing;
 };
 struct OutputSeries {
   std::string file;               ///< CSV time series of global observables
   std::int64_t every = 0;         ///< > 0
+  StrainSpacing spacing;
 };
 /// [output.strips]: strip profiles (SPEC.md section 5).
 struct OutputStrips {
@@ -45,15 +52,18 @@ struct OutputStrips {
   double target_width(double largest_radius) const {
     return width_in_radii ? width * largest_radius : width;
   }
+  StrainSpacing spacing;
 };
 /// [output.particles]: per-particle snapshots (SPEC.md section 6).
 struct OutputParticles {
   std::string file;
   std::int64_t every = 0;  ///< > 0
+  StrainSpacing spacing;
 };
 struct OutputCheckpoint {
   std::string file;
   std::int64_t every = 0;         ///< > 0; also written at the end of the run
+  StrainSpacing spacing;
 };
 
 /// Where a key of the final document was given: the profile file and line, or the --set
@@ -87,12 +97,13 @@ struct RunProfile {
   KernelIsa kernel = KernelIsa::automatic;  ///< [integrate] kernel
   // [shear]
   double rate = 0.0;              ///< true strain rate, any real (0 allowed); required
+                                  ///< except in a sweep (there the stage's rate)
   // [neighbour]
   double skin = 0.2;              ///< > 0
   double near_skin = 0.05;        ///< >= 0 and < skin; 0: no near list (near_list.hpp)
   int sort_every = 20;            ///< >= 0, rebuilds between particle re-sorts
   // [run]
-  std::int64_t steps = 0;         ///< >= 0; required
+  std::int64_t steps = 0;         ///< >= 0; required except in a sweep
   int threads = 0;                ///< 0: OpenMP default
   // [output.*] (each optional)
   std::optional<OutputDump> dump;
@@ -101,6 +112,14 @@ struct RunProfile {
   std::optional<OutputParticles> particles;
   std::optional<OutputCheckpoint> checkpoint;
   std::optional<std::string> final_data;  ///< [output.data] file: LAMMPS data at the end
+  // [sweep] (sweep_spec.hpp): a rate sweep (`dstmd sweep`); then [shear] rate and [run]
+  // steps are not written, outputs are per stage and [output.checkpoint] is not allowed.
+  std::optional<SweepSpec> sweep;
+  // [ensemble] (sweep_spec.hpp): members of a sweep; ensemble_members() makes them.
+  std::optional<EnsembleSpec> ensemble;
+  /// For a member of an ensemble: its index and its settings ("system.seed = 2, ...").
+  std::optional<std::size_t> member_index;
+  std::string member_label;
 };
 
 /// Parse a profile file; `overrides` are "section.key=value" strings from --set.
@@ -123,6 +142,25 @@ InputError profile_error(const RunProfile& profile, const std::string& dotted_ke
 /// The profile with every default filled in and "lammps-default" resolved, paths absolute:
 /// itself a valid profile that runs the same simulation (`dstmd profile show`).
 std::string resolved_profile_toml(const RunProfile& profile);
+
+/// The profile's document with the dotted keys or sections in `removed` taken out and
+/// `overrides` ("section.key=<TOML value>", as --set) applied, validated again: a sweep's
+/// stage profiles and an ensemble's members. Paths as written stay relative to base_dir.
+RunProfile derive_profile(const RunProfile& profile, const std::vector<std::string>& removed,
+                          const std::vector<std::string>& overrides);
+
+/// The members of a profile with [ensemble]: each the profile without [ensemble], with the
+/// member's settings, its sweep directory `<directory>/member-NNNN`. Throws InputError
+/// naming the [ensemble] key when a member's value is not valid.
+std::vector<RunProfile> ensemble_members(const RunProfile& profile);
+
+/// `s` as a TOML basic string literal (for the values of derive_profile's overrides).
+std::string toml_string(const std::string& s);
+
+/// Every output's `every` from its strain spacing, for the shear rate `rate`, time step dt,
+/// box height ly and small diameter d_small (strain_spacing.hpp); InputError naming the key
+/// when the rate is 0. Outputs given in steps are left as they are.
+void resolve_spacing(RunProfile& profile, double rate, double ly, double small_diameter);
 
 /// Dotted keys whose values differ between two profile texts (as RunProfile::text), keys in
 /// `ignored` excepted; integers and floats compare by value. Throws InputError naming the

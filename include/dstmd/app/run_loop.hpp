@@ -30,10 +30,15 @@
 
 namespace dstmd {
 
+/// Where a stage's periodic records fall: at multiples of each sink's `every` (a run, as
+/// LAMMPS), or at first + k every (a sweep stage: every stage samples from its own start).
+enum class RecordAlignment { multiples, stage_start };
+
 class Stage {
  public:
   /// The state runs from step `first` to step `last` (>= first).
-  Stage(std::int64_t first, std::int64_t last, std::vector<std::unique_ptr<OutputSink>> sinks);
+  Stage(std::int64_t first, std::int64_t last, std::vector<std::unique_ptr<OutputSink>> sinks,
+        RecordAlignment alignment = RecordAlignment::multiples);
 
   std::int64_t first() const { return first_; }
   std::int64_t last() const { return last_; }

@@ -43,4 +43,7 @@ struct Particles {
   std::size_t n_ = 0;
 };
 
+/// 2 x the smallest radius (0 for no particles): the paper's length unit of gamma.
+double smallest_diameter(const Particles& p);
+
 }  // namespace dstmd

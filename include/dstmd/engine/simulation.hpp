@@ -230,8 +230,12 @@ class Simulation {
   /// Scale the box and all positions affinely by (fx, fy) (LAMMPS fix deform remap x),
   /// keeping the shear rate; invalidates the list and the forces. For compression.
   void rescale_box(double factor_x, double factor_y);
-  /// Replace the shear rate from the current step on (the offset stays continuous: the
-  /// new box starts at the current offset). Invalidates forces (a new setup follows).
+  /// Replace the shear rate from the current step on, as LAMMPS does between two runs with
+  /// a new fix deform: the new box starts at the current offset and step (the offset stays
+  /// continuous and is still a function of the step count), positions, velocities and
+  /// tangential histories carry over, and the next step (or setup()) rebuilds the list and
+  /// sets up the forces at the new rate without a history update (the boundary velocity
+  /// changed). A rate sweep is a sequence of run() calls with set_shear_rate() between them.
   void set_shear_rate(double rate);
 
   /// Total y-boundary crossings wrapped so far.
