@@ -66,3 +66,12 @@ add_test(NAME Package.OutsideProjectBuildsDstmdAsASubdirectory
                  ${PROJECT_SOURCE_DIR} ${CMAKE_COMMAND} ${CMAKE_CXX_COMPILER} $<CONFIG>)
 set_tests_properties(Package.OutsideProjectBuildsDstmdAsASubdirectory PROPERTIES
   PROCESSORS 2 ENVIRONMENT "OMP_NUM_THREADS=2")
+
+# A sweep killed (SIGKILL) at 20 random moments and resumed each time, then stopped by
+# SIGTERM and resumed from a corrupted newest checkpoint, ends bitwise equal to an
+# uninterrupted one (~60 s on 2 cores; longer by hand: tests/cli/sweep_kill_resume.sh).
+add_test(NAME Cli.SweepSurvivesKillsAtRandomMomentsAndResumesBitwise
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep_kill_resume.sh $<TARGET_FILE:dstmd>
+                 ${CMAKE_CURRENT_BINARY_DIR}/sweep_kill_resume 20 8)
+set_tests_properties(Cli.SweepSurvivesKillsAtRandomMomentsAndResumesBitwise PROPERTIES
+  RUN_SERIAL TRUE TIMEOUT 900)

@@ -1,5 +1,7 @@
 #include <dstmd/engine/pair_lists.hpp>
 
+#include <algorithm>
+
 #include <stdexcept>
 
 namespace dstmd {
@@ -108,6 +110,33 @@ const VerletList& PairLists::verlet_list() const {
         "PairLists::verlet_list() const: the near list holds newer histories or records; "
         "use the non-const verlet_list(), which brings them over");
   return verlet_;
+}
+
+PairLists::KeptEvaluation PairLists::keep_evaluation() {
+  const VerletList& l = verlet_list();
+  KeptEvaluation k;
+  k.pairs = l.size();
+  const auto take = [&](const aligned_vector<double>& a, aligned_vector<double>& to) {
+    to.assign(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(k.pairs));
+  };
+  take(l.history_x, k.history_x);
+  take(l.history_y, k.history_y);
+  take(l.force_x, k.force_x);
+  take(l.force_y, k.force_y);
+  take(l.torque_unit, k.torque_unit);
+  return k;
+}
+
+void PairLists::restore_evaluation(const KeptEvaluation& k) {
+  if (k.pairs != verlet_.size())
+    throw std::logic_error("PairLists::restore_evaluation: the list was rebuilt in between");
+  std::copy(k.history_x.begin(), k.history_x.end(), verlet_.history_x.begin());
+  std::copy(k.history_y.begin(), k.history_y.end(), verlet_.history_y.begin());
+  std::copy(k.force_x.begin(), k.force_x.end(), verlet_.force_x.begin());
+  std::copy(k.force_y.begin(), k.force_y.end(), verlet_.force_y.begin());
+  std::copy(k.torque_unit.begin(), k.torque_unit.end(), verlet_.torque_unit.begin());
+  if (near_.active()) newest_ = NewestHistories::verlet_list;
+  records_behind_ = false;
 }
 
 VerletList PairLists::verlet_list_copy() const {

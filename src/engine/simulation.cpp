@@ -329,6 +329,24 @@ void Simulation::reduce() {
   }
 }
 
+Simulation::KeptState Simulation::keep_state() {
+  KeptState k;
+  k.pairs = lists_.keep_evaluation();
+  k.fx = particles_.fx;
+  k.fy = particles_.fy;
+  k.torque = particles_.torque;
+  k.displacement = displacement_;
+  return k;
+}
+
+void Simulation::restore_state(const KeptState& k) {
+  lists_.restore_evaluation(k.pairs);
+  particles_.fx = k.fx;
+  particles_.fy = k.fy;
+  particles_.torque = k.torque;
+  displacement_ = k.displacement;
+}
+
 void Simulation::rescale_box(double factor_x, double factor_y) {
   for (std::size_t a = 0; a < particles_.size(); ++a) {
     particles_.x[a] *= factor_x;

@@ -333,7 +333,7 @@ TEST(RunLoopLibrary, AStageOfSinksOnASimulation) {
                  settings);
   const std::string dir = test::make_temp_dir("run-loop-library");
   std::vector<std::unique_ptr<OutputSink>> sinks;
-  sinks.push_back(make_observables_sink(OutputSeries{dir + "/obs.csv", 10}));
+  sinks.push_back(make_observables_sink(OutputSeries{dir + "/obs.csv", 10, {}}));
   OutputStrips strips;
   strips.file = dir + "/strips.csv";
   strips.every = 20;

@@ -2,17 +2,17 @@
 # Kill -9 at random moments, resume, compare: a sweep interrupted CYCLES times (by SIGKILL at
 # a random moment: during steps, checkpoint writes, stage boundaries, the projection) and
 # resumed with --resume each time ends with every output file bitwise equal to an
-# uninterrupted sweep's. Then a SIGTERM stop (exit 0, status "stopped"), a corrupted newest
-# checkpoint (the resume reports it and falls back to the one before), and the rest.
+# uninterrupted sweep's; before them a SIGTERM stop (exit 0, status "stopped") and a corrupted
+# newest checkpoint (the resume reports it and falls back to the one before).
 #
-#   tests/cli/sweep_kill_resume.sh DSTMD WORKDIR [CYCLES=20] [STRAIN=6]
-# Longer by hand: CYCLES=200 STRAIN=60 (about 15 s of sweep per 6 strain on 2 cores).
+#   tests/cli/sweep_kill_resume.sh DSTMD WORKDIR [CYCLES=20] [STRAIN=8]
+# Longer by hand: CYCLES=200 STRAIN=80 (about 2.5 s of sweep per unit of strain on 2 cores).
 # Exit 0 on success; prints the cycles survived.
 set -euo pipefail
 dstmd=$1
 work=$2
 cycles=${3:-20}
-strain=${4:-6}
+strain=${4:-8}
 rm -rf "$work"
 mkdir -p "$work/reference" "$work/killed"
 cd "$work"
@@ -50,19 +50,40 @@ cp reference/sweep.toml killed/sweep.toml
 
 "$dstmd" sweep reference/sweep.toml > reference.log
 
-# Random delays from a fixed seed: a failure can be repeated.
+# A clean stop by SIGTERM: exit 0, status "stopped".
+"$dstmd" sweep killed/sweep.toml > stop.log 2>&1 &
+pid=$!
+sleep 2.5
+kill -TERM "$pid"
+wait "$pid" || { echo "FAIL: a sweep stopped by SIGTERM did not exit 0" >&2; cat stop.log >&2; exit 1; }
+grep -q "sweep stopped at step" stop.log || { echo "FAIL: no stop message" >&2; cat stop.log >&2; exit 1; }
+if "$dstmd" status killed/sweep > status.txt; then
+  echo "FAIL: the sweep finished before the SIGTERM: give a larger STRAIN" >&2
+  exit 1
+fi
+grep -q "status: stopped" status.txt || { echo "FAIL: status after SIGTERM:" >&2; cat status.txt >&2; exit 1; }
+
+# The newest checkpoint corrupted (bytes in the middle overwritten): the resume names it and
+# continues from the previous one (stopped again by SIGTERM).
+newest=$(ls -t killed/sweep/stage-*/checkpoint.ckpt | head -1)
+[ -f "${newest%checkpoint.ckpt}checkpoint.prev.ckpt" ] || { echo "FAIL: no previous checkpoint" >&2; exit 1; }
+size=$(stat -c %s "$newest")
+printf 'garbage!' | dd of="$newest" bs=1 seek=$((size / 2)) conv=notrunc status=none
+"$dstmd" sweep --resume killed/sweep.toml > corrupt.log 2>&1 &
+pid=$!
+sleep 1.5
+kill -TERM "$pid" 2>/dev/null || true
+wait "$pid" || { echo "FAIL: the resume after a corrupt checkpoint failed" >&2; cat corrupt.log >&2; exit 1; }
+grep -q "resume: checkpoint '.*checkpoint.ckpt' is not usable" corrupt.log ||
+  { echo "FAIL: the corrupt checkpoint was not reported:" >&2; head -20 corrupt.log >&2; exit 1; }
+
+# Kills at random moments, from a fixed seed (a failure can be repeated).
 RANDOM=${KILL_SEED:-12345}
 killed=0
-attempts=0
 while [ "$killed" -lt "$cycles" ]; do
-  attempts=$((attempts + 1))
-  if [ "$attempts" -gt $((cycles * 4)) ]; then
-    echo "FAIL: the sweep finished before $cycles kills (make it longer: STRAIN)" >&2
-    exit 1
-  fi
   "$dstmd" sweep --resume killed/sweep.toml >> killed.log 2>&1 &
   pid=$!
-  # 0 .. 1.5 s: the start (restore or packing, projection) takes about 0.7 s
+  # 0 .. 1.5 s: the start (restore, projection) takes about 0.7 s
   sleep "$((RANDOM % 2)).$(printf '%03d' $((RANDOM % 500 + RANDOM % 500)))"
   if kill -9 "$pid" 2>/dev/null; then
     wait "$pid" 2>/dev/null || true
@@ -73,29 +94,7 @@ while [ "$killed" -lt "$cycles" ]; do
     exit 1
   fi
 done
-
-# A clean stop by SIGTERM: exit 0, status "stopped".
-"$dstmd" sweep --resume killed/sweep.toml > stop.log 2>&1 &
-pid=$!
-sleep 2
-kill -TERM "$pid"
-wait "$pid" || { echo "FAIL: a sweep stopped by SIGTERM did not exit 0" >&2; cat stop.log >&2; exit 1; }
-grep -q "sweep stopped at step" stop.log || { echo "FAIL: no stop message" >&2; exit 1; }
-if "$dstmd" status killed/sweep > status.txt; then
-  echo "FAIL: the sweep finished before the SIGTERM: give a larger STRAIN" >&2
-  exit 1
-fi
-grep -q "status: stopped" status.txt || { echo "FAIL: status after SIGTERM:" >&2; cat status.txt >&2; exit 1; }
-
-# The newest checkpoint corrupted (bytes in the middle overwritten): the resume names it and
-# continues from the previous one.
-newest=$(ls -t killed/sweep/stage-*/checkpoint.ckpt | head -1)
-[ -f "${newest%checkpoint.ckpt}checkpoint.prev.ckpt" ] || { echo "FAIL: no previous checkpoint" >&2; exit 1; }
-size=$(stat -c %s "$newest")
-printf 'garbage!' | dd of="$newest" bs=1 seek=$((size / 2)) conv=notrunc status=none
-"$dstmd" sweep --resume killed/sweep.toml > corrupt.log 2>&1
-grep -q "resume: checkpoint '.*checkpoint.ckpt' is not usable" corrupt.log ||
-  { echo "FAIL: the corrupt checkpoint was not reported:" >&2; head -20 corrupt.log >&2; exit 1; }
+"$dstmd" sweep --resume killed/sweep.toml >> killed.log 2>&1
 "$dstmd" status killed/sweep > status.txt || { echo "FAIL: not done:"; cat status.txt; exit 1; } >&2
 
 # Every file of the reference, bitwise; no file the reference lacks.

@@ -153,6 +153,18 @@ class PairLists {
   /// are recomputed for `p`; the next run checks the owner grouping.
   void restore(VerletList list, const Particles& p);
 
+  /// The tangential histories and force records of the current evaluation, kept while an
+  /// observing evaluation runs on the same pairs (Simulation::observe).
+  struct KeptEvaluation {
+    std::size_t pairs = 0;
+    aligned_vector<double> history_x, history_y, force_x, force_y, torque_unit;
+  };
+  /// The Verlet list's (brought up to date from the near list first).
+  KeptEvaluation keep_evaluation();
+  /// Put them back after an evaluation on the same pairs: the Verlet list then holds the
+  /// newest histories and records (the near list takes them before it runs again).
+  void restore_evaluation(const KeptEvaluation& kept);
+
   const NearList& near_list() const { return near_; }
 
  private:

@@ -184,12 +184,28 @@ class Simulation {
     }
   }
 
-  /// Re-evaluate forces at the current state without touching the history, with a hook
-  /// (for analyses at the current step). The stored forces are overwritten with equal values
-  /// only if the history needs no Coulomb reset; use with care inside a run.
+  /// Observe the current state: a force evaluation without a history update whose contacts
+  /// the hook sees (analyses at the current step), after which the state is exactly as it
+  /// was. An evaluation without an update still applies the Coulomb rescale of a history
+  /// beyond mu f_n (LAMMPS's setup does the same), and a second one rescales such a history
+  /// once more by rounding: the stored histories, records and forces are therefore kept
+  /// and put back, so that observing never changes the trajectory. Before any setup it is
+  /// the setup (with the hook).
   template <class Hook>
   void evaluate_forces_without_history_update(Hook& hook) {
+    if (!forces_valid_) {
+      evaluate_forces(hook);
+      return;
+    }
+    // A rebuild due now comes first, so that the evaluation runs on the pairs it puts back;
+    // without one, the maxima for the next rebuild decision stay as measured.
+    const std::optional<DisplacementMaxima> measured = displacement_;
+    const std::int64_t builds = search_.builds();
+    maybe_rebuild(step_, step_);
+    if (search_.builds() == builds) displacement_ = measured;
+    const KeptState kept = keep_state();
     evaluate_forces(hook);
+    restore_state(kept);
   }
 
   const Particles& particles() const { return particles_; }
@@ -282,6 +298,15 @@ class Simulation {
     aligned_vector<double> rows_;
     bool current_ = false;
   };
+
+  /// What evaluate_forces_without_history_update puts back.
+  struct KeptState {
+    PairLists::KeptEvaluation pairs;
+    aligned_vector<double> fx, fy, torque;
+    std::optional<DisplacementMaxima> displacement;
+  };
+  KeptState keep_state();
+  void restore_state(const KeptState& kept);
 
   /// One force evaluation: the image shifts of its geometry and the list it runs on.
   struct Evaluation {
