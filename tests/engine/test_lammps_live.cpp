@@ -58,6 +58,9 @@ struct LiveCase {
   /// most of them at other steps than those at which the two programs wrap them.
   double vy_drift = 4e-3;
   std::int64_t dump_every = 25;
+  /// A rate sweep instead of one run: (steps, rate) per stage, each a LAMMPS run with its own
+  /// fix deform (the previous one unfixed), as Simulation::set_shear_rate between run()s.
+  std::vector<std::pair<std::int64_t, double>> stages;
 };
 
 // gtest prints parameters of failing cases; the name is enough.
@@ -147,12 +150,17 @@ std::string lammps_input(const LiveCase& c) {
     << "timestep " << exact(c.dt) << "\n"
     << (c.inertia == InertiaShape::disc ? "fix 1 all nve/sphere disc\n" : "fix 1 all nve/sphere\n")
     << "fix 2 all enforce2d\n"
-    << "fix 3 all deform 1 xy erate " << exact(c.rate) << " remap v\n"
     << "dump d all custom " << c.dump_every
     << " traj.dump id type radius mass x y vx vy omegaz fx fy tqz\n"
     << "dump_modify d format float %.17g sort id\n"
-    << "thermo " << c.steps << "\n"
-    << "run " << c.steps << "\n";
+    << "thermo " << c.steps << "\n";
+  const auto stages =
+      c.stages.empty() ? std::vector<std::pair<std::int64_t, double>>{{c.steps, c.rate}} : c.stages;
+  for (std::size_t k = 0; k < stages.size(); ++k) {
+    if (k > 0) s << "unfix 3\n";
+    s << "fix 3 all deform 1 xy erate " << exact(stages[k].second) << " remap v\n"
+      << "run " << stages[k].first << "\n";
+  }
   return s.str();
 }
 
@@ -193,6 +201,13 @@ TEST_P(LammpsLive, FollowsLammps) {
   ASSERT_EQ(std::system(cmd.c_str()), 0) << "LAMMPS failed, see " << dir << "/log.lammps";
   const std::vector<DumpFrame> frames = read_lammps_dump(dir + "/traj.dump");
   ASSERT_EQ(frames.size(), static_cast<std::size_t>(c.steps / c.dump_every + 1));
+  // The steps at which a stage ends and the next one's rate takes over.
+  std::vector<std::pair<std::int64_t, double>> rate_changes;
+  std::int64_t stage_end = 0;
+  for (std::size_t k = 0; k + 1 < c.stages.size(); ++k) {
+    stage_end += c.stages[k].first;
+    rate_changes.emplace_back(stage_end, c.stages[k + 1].second);
+  }
 
   // dstmd from the very file LAMMPS read.
   const LammpsData d = read_lammps_data(data_path);
@@ -202,15 +217,22 @@ TEST_P(LammpsLive, FollowsLammps) {
   std::map<std::string, double> max_dev;
   std::size_t unfolded_frames = 0;
   double header_tilt_x_dev = 0.0;  // x deviation if unfolded with the header tilt s(n)
+  std::size_t next_change = 0;
   for (const DumpFrame& f : frames) {
-    while (sim.step_count() < f.timestep) sim.step();
+    while (sim.step_count() < f.timestep) {
+      if (next_change < rate_changes.size() &&
+          sim.step_count() == rate_changes[next_change].first)
+        sim.set_shear_rate(rate_changes[next_change++].second);
+      sim.step();
+    }
+    const LeesEdwardsBox& now = sim.box();
     // LAMMPS's header tilt is s(n); near 0 it may be written as s - Lx.
-    const double tilt_error = std::remainder(sim.box().offset(f.timestep) - f.xy, box.lx());
+    const double tilt_error = std::remainder(now.offset(f.timestep) - f.xy, box.lx());
     EXPECT_NEAR(tilt_error, 0.0, 1e-12) << "tilt at step " << f.timestep;
     // Positions at step n belong to the geometry s(n-1) (see test_lammps_reference.cpp).
     const FrameDeviation dv =
-        compare_with_dump_frame(f, sim.particles(), box.lx(), box.ly(), box.offset(f.timestep - 1),
-                                box.boundary_velocity(), kCompared);
+        compare_with_dump_frame(f, sim.particles(), box.lx(), box.ly(), now.offset(f.timestep - 1),
+                                now.boundary_velocity(), kCompared);
     if (std::getenv("DSTMD_VERBOSE")) {
       std::printf("  step %5lld unfolded %3zu |", static_cast<long long>(f.timestep), dv.unfolded);
       for (const std::string& col : kCompared)
@@ -226,7 +248,7 @@ TEST_P(LammpsLive, FollowsLammps) {
     if (dv.unfolded > 0) {
       ++unfolded_frames;
       const FrameDeviation with_header = compare_with_dump_frame(
-          f, sim.particles(), box.lx(), box.ly(), f.xy, box.boundary_velocity(), {"x"});
+          f, sim.particles(), box.lx(), box.ly(), f.xy, now.boundary_velocity(), {"x"});
       header_tilt_x_dev = std::max(header_tilt_x_dev, with_header.max_relative.at("x"));
     }
   }
@@ -329,7 +351,14 @@ std::vector<LiveCase> live_cases() {
   tilted.name = "initial_tilt_atoms_outside";
   tilted.initial_tilt = 1.3;
   tilted.atoms_outside_box = true;
-  return {undamped, damped, sphere, tilted};
+  // A down-sweep of three stages in one LAMMPS process: positions, velocities and histories
+  // carry over, the tilt stays continuous, each stage's setup uses its rate.
+  LiveCase sweep;
+  sweep.name = "rate_sweep_three_stages";
+  sweep.stages = {{300, 6e-4}, {350, 2e-4}, {350, 5e-5}};
+  sweep.rate = 6e-4;
+  sweep.steps = 1000;
+  return {undamped, damped, sphere, tilted, sweep};
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, LammpsLive, ::testing::ValuesIn(live_cases()),
