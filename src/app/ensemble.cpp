@@ -118,7 +118,7 @@ EnsembleReport run_ensemble(const RunProfile& p, const EnsembleOptions& o) {
     throw InputError(p.source, 0, "ensemble",
                      fmt::format("--member {} is beyond the ensemble's {} members (0 .. {})",
                                  *o.member, members.size(), members.size() - 1));
-  claim_ensemble_directory(p, members);
+  if (!o.sweep.plan_only) claim_ensemble_directory(p, members);
   std::vector<std::size_t> mine;
   if (o.member) {
     mine.push_back(*o.member);

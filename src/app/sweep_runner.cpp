@@ -314,7 +314,8 @@ void SweepRun::project(std::size_t k) {
   // A copy of the state: its records measure the bytes per record, its steps the speed.
   Simulation probe = *sim_;
   const fs::path scratch =
-      fs::path(p_.sweep->directory) / fmt::format(".projection-{}", static_cast<long>(::getpid()));
+      (o_.plan_only ? fs::temp_directory_path() : fs::path(p_.sweep->directory)) /
+      fmt::format(".projection-{}", static_cast<long>(::getpid()));
   std::error_code ec;
   fs::remove_all(scratch, ec);
   fs::create_directories(scratch);
@@ -370,7 +371,11 @@ void SweepRun::project(std::size_t k) {
   }
   // The wall-time checkpoints of the running stage: two at most at a time.
   total_bytes += 2 * bytes["output.checkpoint"];
-  const double free = free_bytes(p_.sweep->directory);
+  std::string where = p_.sweep->directory;
+  while (!fs::exists(where, ec) && fs::path(where).has_parent_path() &&
+         fs::path(where).parent_path() != fs::path(where))
+    where = fs::path(where).parent_path().string();  // the disk the sweep will be on
+  const double free = free_bytes(where);
   if (o_.log) {
     *o_.log << fmt::format(
         "projection ({} steps of a copy of the state: {:.3g} ns per particle-step, outputs "
@@ -380,7 +385,7 @@ void SweepRun::project(std::size_t k) {
         free >= 0 ? format_bytes(free) : std::string("unknown"));
     o_.log->flush();
   }
-  if (free >= 0 && total_bytes > free && !o_.force)
+  if (free >= 0 && total_bytes > free && !o_.force && !o_.plan_only)
     throw profile_error(p_, "sweep.directory",
                         fmt::format("the sweep's outputs need about {} but only {} are free in "
                                     "'{}': free space, write fewer records (every / "
@@ -509,6 +514,18 @@ bool SweepRun::run_stage(std::size_t k, bool inside) {
 }
 
 SweepReport SweepRun::execute(bool existed) {
+  if (o_.plan_only) {
+    std::optional<Continuation> c = existed ? find_resume_point() : std::nullopt;
+    if (!c) c = start_fresh();
+    sim_ = std::move(c->sim);
+    plan(c->first_step, *sim_);
+    SweepReport report;
+    report.stages = stages_.size();
+    if (c->finished) return report;
+    prepare_stage(c->stage, *c);
+    project(c->stage);
+    return report;
+  }
   std::optional<Continuation> c;
   if (existed) {
     c = find_resume_point();
@@ -568,7 +585,10 @@ SweepReport run_sweep(const RunProfile& p, const SweepOptions& o) {
     throw profile_error(p, "sweep", "no [sweep] table: this profile is a run ('dstmd run')");
   if (p.ensemble)
     throw profile_error(p, "ensemble", "a profile with [ensemble] runs through run_ensemble");
-  const bool existed = claim_directory(p, o.resume, o.log);
+  std::error_code ec;
+  const bool existed = o.plan_only
+                           ? fs::exists(fs::path(p.sweep->directory) / kProfileFile, ec)
+                           : claim_directory(p, o.resume, o.log);
   if (p.threads > 0) omp_set_num_threads(p.threads);
   SweepRun run(p, o);
   return run.execute(existed);

@@ -93,7 +93,8 @@ dstmd::RunProfile cap_threads(dstmd::RunProfile p) {
 }
 
 int run_sweep_command(const std::string& path, const std::vector<std::string>& sets, bool resume,
-                      bool force, std::optional<std::size_t> member, bool list_members) {
+                      bool force, std::optional<std::size_t> member, bool list_members,
+                      bool plan_only) {
   const dstmd::RunProfile profile = dstmd::load_profile(path, sets);
   if (!profile.sweep)
     throw dstmd::InputError(profile.source, 0, "sweep",
@@ -109,6 +110,7 @@ int run_sweep_command(const std::string& path, const std::vector<std::string>& s
   dstmd::SweepOptions o;
   o.resume = resume;
   o.force = force;
+  o.plan_only = plan_only;
   o.log = &std::cout;
   o.live_progress = ::isatty(STDOUT_FILENO) == 1;
   o.stop_requested = [] { return g_stop_signal != 0; };
@@ -170,6 +172,9 @@ int main(int argc, char** argv) {
   sweep->add_flag("--force", force, "start even if the projected outputs exceed the free disk");
   sweep->add_option("--member", member, "run only this member of the [ensemble] (0-based)");
   sweep->add_flag("--list-members", list_members, "print the ensemble's members and exit");
+  bool plan_only = false;
+  sweep->add_flag("--plan", plan_only,
+                  "print the stages and the projected wall time and disk use; run nothing");
   sweep->add_option("--threads", threads, "OpenMP threads (sets run.threads)")
       ->check(CLI::Range(0, 65536));
 
@@ -212,7 +217,8 @@ int main(int argc, char** argv) {
     }
     if (*sweep) {
       if (threads >= 0) sets.push_back("run.threads=" + std::to_string(threads));
-      return run_sweep_command(profile_path, sets, resume, force, member, list_members);
+      return run_sweep_command(profile_path, sets, resume, force, member, list_members,
+                               plan_only);
     }
     if (*status) return dstmd::print_status(status_dir, std::cout);
     if (*show) {

@@ -61,6 +61,9 @@ struct SweepOptions {
   bool resume = false;
   /// Start even when the projected disk use exceeds the free space.
   bool force = false;
+  /// Only print the stages and the projected wall time and disk use (from the initial
+  /// state, or the state a resume would continue from), then return: nothing is written.
+  bool plan_only = false;
   /// Header, projection, stage lines and progress; nullptr for a silent sweep.
   std::ostream* log = nullptr;
   /// A live progress line (carriage returns; a terminal) instead of a line every
