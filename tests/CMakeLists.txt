@@ -75,3 +75,19 @@ add_test(NAME Cli.SweepSurvivesKillsAtRandomMomentsAndResumesBitwise
                  ${CMAKE_CURRENT_BINARY_DIR}/sweep_kill_resume 20 8)
 set_tests_properties(Cli.SweepSurvivesKillsAtRandomMomentsAndResumesBitwise PROPERTIES
   RUN_SERIAL TRUE TIMEOUT 900)
+
+# Ensembles on existing engines (tests/cluster/README.md): members spread over
+# `mpirun -np 2` ranks, and a job array on a private single-node Slurm that the test starts
+# on localhost (needs root and Debian's slurm-wlm; skipped, exit 77, without them), each
+# equal file by file to the members run one by one with --member.
+add_test(NAME Cluster.EnsembleUnderMpirunEqualsTheMembersRunOneByOne
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster/mpirun_ensemble_test.sh
+                 $<TARGET_FILE:dstmd> ${CMAKE_CURRENT_BINARY_DIR}/cluster/mpirun)
+add_test(NAME Cluster.EnsembleAsALocalSlurmJobArrayEqualsTheMembersRunOneByOne
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster/with_local_slurm.sh
+                 bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster/slurm_ensemble_test.sh
+                 $<TARGET_FILE:dstmd> ${CMAKE_CURRENT_BINARY_DIR}/cluster/slurm)
+set_tests_properties(Cluster.EnsembleUnderMpirunEqualsTheMembersRunOneByOne
+                     Cluster.EnsembleAsALocalSlurmJobArrayEqualsTheMembersRunOneByOne PROPERTIES
+  SKIP_RETURN_CODE 77 RUN_SERIAL TRUE TIMEOUT 600
+  ENVIRONMENT "ENSEMBLE_TEST_TIMEOUT=300;WITH_LOCAL_SLURM_TIMEOUT=400")

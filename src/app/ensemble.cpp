@@ -105,7 +105,9 @@ RankShare rank_share_from_environment() {
   };
   if (take("OMPI_COMM_WORLD_RANK", "OMPI_COMM_WORLD_SIZE", "Open MPI")) return s;
   if (take("PMI_RANK", "PMI_SIZE", "PMI")) return s;
-  if (take("SLURM_PROCID", "SLURM_NTASKS", "srun")) return s;
+  // A batch script's own environment has SLURM_PROCID = 0 and SLURM_NTASKS = --ntasks too;
+  // only a job step (srun) sets SLURM_STEP_ID, and only there are there SLURM_NTASKS ranks.
+  if (std::getenv("SLURM_STEP_ID") && take("SLURM_PROCID", "SLURM_NTASKS", "srun")) return s;
   return s;
 }
 

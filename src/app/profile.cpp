@@ -1275,8 +1275,12 @@ std::vector<RunProfile> ensemble_members(const RunProfile& profile) {
     }
     char name[32];
     std::snprintf(name, sizeof name, "member-%04zu", i);
+    // Relative to the profile's directory where it can be: a member's profile (stored in
+    // its directory and checkpoints) does not depend on where the ensemble was run.
+    const fs::path dir = fs::path(profile.sweep->directory) / name;
+    const fs::path relative = dir.lexically_relative(profile.base_dir);
     overrides.push_back("sweep.directory=" +
-                        toml_string((fs::path(profile.sweep->directory) / name).string()));
+                        toml_string(relative.empty() ? dir.string() : relative.string()));
     try {
       RunProfile m = derive_profile(profile, {"ensemble"}, overrides);
       m.member_index = i;

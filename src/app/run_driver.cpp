@@ -247,11 +247,11 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
   // Nothing before this point has written anything.
   stage.open(sim, mode);
   RunLoop loop(sim, stage);
-  if (!options.resume) loop.record_initial_state();
   const std::int64_t loop_first = sim.step_count();
   ProgressLog progress(options.log, sim, options.calibration_steps);
   progress.start(stage.last());
   try {
+    if (!options.resume) loop.record_initial_state();
     while (sim.step_count() < stage.last()) {
       loop.run_to(progress.next_stop());
       progress.report();

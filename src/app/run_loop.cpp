@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <dstmd/app/run_loop.hpp>
 #include <dstmd/core/numerical_instability.hpp>
+#include <dstmd/engine/state_guard.hpp>
 #include <dstmd/engine/time_step_stability.hpp>
 #include <stdexcept>
 
@@ -85,7 +86,7 @@ Measurements RunLoop::needs_of(const std::vector<OutputSink*>& sinks) const {
 }
 
 void RunLoop::require_finite_state() {
-  // The displacement check of every step catches blow-ups and NaN positions; this O(N)
+  // The displacement check of every step catches blow-ups and NaN positions; this O(N + pairs)
   // scan before writing catches the rest (a NaN velocity that has not moved a particle).
   if (finite_step_ == sim_.step_count()) return;
   const std::size_t a = first_non_finite(sim_.particles());
@@ -93,6 +94,9 @@ void RunLoop::require_finite_state() {
     throw NumericalInstability(sim_.step_count(),
                                fmt::format("particle id {} has a non-finite position or velocity",
                                            sim_.particles().id[a]));
+  // Finite is not enough: a boiling integration (state_guard.hpp) stops here too.
+  if (const std::optional<std::string> wrong = state_out_of_bounds(sim_))
+    throw NumericalInstability(sim_.step_count(), *wrong);
   finite_step_ = sim_.step_count();
 }
 

@@ -28,6 +28,7 @@
 #include <dstmd/app/sweep_manifest.hpp>
 #include <dstmd/core/input_error.hpp>
 #include <dstmd/core/numerical_instability.hpp>
+#include <dstmd/engine/state_guard.hpp>
 #include <dstmd/io/checkpoint.hpp>
 #include <filesystem>
 #include <fstream>
@@ -395,6 +396,13 @@ void SweepRun::project(std::size_t k) {
 }
 
 void SweepRun::checkpoint(std::size_t k, Stage& stage) {
+  // A checkpoint is a state to continue from: never one of a blown-up integration.
+  const Particles& p = sim_->particles();
+  if (const std::size_t a = first_non_finite(p); a < p.size())
+    throw NumericalInstability(sim_->step_count(),
+                               fmt::format("particle id {} has a non-finite position or velocity", p.id[a]));
+  if (const std::optional<std::string> wrong = state_out_of_bounds(*sim_))
+    throw NumericalInstability(sim_->step_count(), *wrong);
   stage.flush();
   CheckpointPair(stages_[k].directory).write(*sim_, profiles_[k].text);
   last_checkpoint_ = Clock::now();
@@ -443,7 +451,6 @@ bool SweepRun::run_stage(std::size_t k, bool inside) {
   progress_->begin_stage(k, sim.step_count());
   stage.open(sim, mode);
   RunLoop loop(sim, stage);
-  if (!inside) loop.record_initial_state();
   save_manifest();
   const double interval = 60.0 * p_.sweep->checkpoint_minutes;
   std::int64_t piece = 8;
@@ -457,6 +464,7 @@ bool SweepRun::run_stage(std::size_t k, bool inside) {
           (static_cast<double>(run) * static_cast<double>(sim.particles().size()));
   };
   try {
+    if (!inside) loop.record_initial_state();
     while (sim.step_count() < plan.last) {
       const auto t0 = Clock::now();
       loop.run_to(std::min(plan.last, sim.step_count() + piece));

@@ -394,18 +394,18 @@ TEST(Cli, BlowUpStopsWithAMessageAndKeepsWhatWasWritten) {
     fs::copy_file(bad_profiles_dir() + "/" + f, dir + "/" + f);
   const Result r = run_dstmd(dir, "run blow_up.toml");
   EXPECT_EQ(r.exit_code, 1) << r.err;
-  EXPECT_NE(r.err.find("numerical instability at step 1:"), std::string::npos) << r.err;
+  // The state guard (engine/state_guard.hpp) refuses the initial state before its row.
+  EXPECT_NE(r.err.find("numerical instability at step 0: particle id 3 moves at 1e+100"),
+            std::string::npos)
+      << r.err;
   EXPECT_NE(r.err.find("no checkpoint was written"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir + "/checkpoint.bin"));
-  // The header and the row of step 0, all finite.
+  // The header only: nothing of the broken state.
   std::istringstream obs(read_file(dir + "/obs.csv"));
-  std::string header, row, extra;
+  std::string header, extra;
   ASSERT_TRUE(std::getline(obs, header));
-  ASSERT_TRUE(std::getline(obs, row));
-  EXPECT_FALSE(std::getline(obs, extra)) << "a row after the blow-up: " << extra;
-  EXPECT_EQ(row.rfind("0,", 0), 0u) << row;
-  EXPECT_EQ(row.find("nan"), std::string::npos) << row;
-  EXPECT_EQ(row.find("inf"), std::string::npos) << row;
+  EXPECT_EQ(header.rfind("step,", 0), 0u) << header;
+  EXPECT_FALSE(std::getline(obs, extra)) << "a row of the broken state: " << extra;
   fs::remove_all(dir);
 }
 

@@ -14,19 +14,22 @@
 set -euo pipefail
 
 # ---------------------------------------------------------------------------------------
-# PROFILE_TEXT: the ensemble both the cluster runs and the direct runs use.
-# (Placeholder until the final test profile is supplied.)
+# PROFILE_TEXT: the ensemble both the cluster runs and the direct runs use: three members
+# (seeds) of a two-stage sweep of 128 disks.
 PROFILE_TEXT='[system]
-n = 64
+n = 128
 phi = 0.80
 seed = 1
 [sweep]
 rates = [1e-3, 5e-4]
-strain = 0.02
+strain = 0.05
 [output.observables]
 every = 100
+[output.dump]
+every_strain = 0.01
+[output.data]
 [ensemble]
-"system.seed" = [1, 2]
+"system.seed" = [1, 2, 3]
 '
 # ---------------------------------------------------------------------------------------
 

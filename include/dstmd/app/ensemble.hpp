@@ -4,8 +4,8 @@
 //
 // No MPI library is linked: the members never communicate, so the launcher's rank and size
 // are read from its environment (Open MPI's OMPI_COMM_WORLD_RANK / _SIZE, PMI_RANK /
-// PMI_SIZE of MPICH and Intel MPI, SLURM_PROCID / SLURM_NTASKS of srun), and rank r runs the
-// members r, r + size, r + 2 size, ...
+// PMI_SIZE of MPICH and Intel MPI, SLURM_PROCID / SLURM_NTASKS of srun, inside a job step
+// only), and rank r runs the members r, r + size, r + 2 size, ...
 //
 // The ensemble directory holds profile.toml (the ensemble's profile: its identity),
 // ensemble.json (the members: index, directory, settings) and the member directories.
