@@ -726,3 +726,109 @@ every = 200
 
 }  // namespace
 }  // namespace dstmd
+
+namespace dstmd {
+namespace {
+
+// Sweeps (README "Sweeps") on bad input: exit 2, a message naming what is wrong, and the
+// directory as it was (a sweep directory that exists is never written to by a refused
+// command).
+struct SweepBadCase {
+  std::string name;
+  std::string profile;  ///< written as p.toml
+  std::string args;     ///< after "dstmd"
+  std::vector<std::string> expected;
+  std::string prepare;  ///< shell commands run in the directory first
+};
+
+std::ostream& operator<<(std::ostream& os, const SweepBadCase& c) { return os << c.name; }
+
+const std::string kTinySweep =
+    "[system]\nn = 64\nphi = 0.8\n[sweep]\nrates = [1e-3, 5e-4]\nstrain = 0.01\n"
+    "[output.observables]\nevery = 50\n";
+
+const std::vector<SweepBadCase>& sweep_bad_cases() {
+  static const std::vector<SweepBadCase> cases = {
+      {"SweepProfileGivenToRun", kTinySweep, "run p.toml",
+       {"p.toml", "'sweep'", "run it with 'dstmd sweep'"}, ""},
+      {"RunProfileGivenToSweep", "[system]\nn = 64\n[shear]\nrate = 1e-3\n[run]\nsteps = 5\n",
+       "sweep p.toml", {"'sweep'", "no [sweep] table"}, ""},
+      {"RateInASweep", "[shear]\nrate = 1e-4\n" + kTinySweep, "sweep p.toml",
+       {"p.toml:2:", "'shear.rate'", "set by [sweep]"}, ""},
+      {"RatesNotAWholeNumberOfSteps",
+       "[system]\nn = 64\n[sweep]\nfrom = 1e-3\nto = 3e-4\nper_decade = 4\n", "sweep p.toml",
+       {"p.toml:5:", "'sweep.to'", "not a whole number", "choose to ="}, ""},
+      {"MemberWithoutEnsemble", kTinySweep, "sweep p.toml --member 0",
+       {"'ensemble'", "--member needs an [ensemble]"}, ""},
+      {"MemberBeyondTheEnsemble", kTinySweep + "[ensemble]\n\"system.seed\" = [1, 2, 3]\n",
+       "sweep p.toml --member 3", {"--member 3 is beyond the ensemble's 3 members"}, ""},
+      {"DirectoryWithOtherFiles", kTinySweep, "sweep p.toml",
+       {"'sweep.directory'", "holds files but no dstmd sweep"}, "mkdir p && echo mine > p/notes.txt"},
+      {"DirectoryWithAnotherSweep", kTinySweep, "sweep p.toml --resume",
+       {"'sweep.directory'", "holds a different sweep", "system.seed"},
+       "mkdir p && printf '[system]\\nn = 64\\nseed = 9\\n' > p/profile.toml"},
+      {"DiskCannotHoldTheOutputs",
+       "[system]\nn = 256\nphi = 0.8\n[sweep]\nrates = [1e-7]\nstrain = 20\n[output.particles]\n"
+       "every = 1\n",
+       "sweep p.toml", {"'sweep.directory'", "only", "are free", "--force"}, ""},
+  };
+  return cases;
+}
+
+class CliSweepBadInput : public ::testing::TestWithParam<SweepBadCase> {};
+
+TEST_P(CliSweepBadInput, ExitsTwoWithAMessageAndTouchesNoOutput) {
+  const SweepBadCase& c = GetParam();
+  const std::string dir = test::make_temp_dir("cli-sweep-bad");
+  write_file(dir + "/p.toml", c.profile);
+  if (!c.prepare.empty()) {
+    ASSERT_EQ(std::system(("cd " + shell_quote(dir) + " && " + c.prepare).c_str()), 0);
+  }
+  const auto before = snapshot(dir);
+  const Result r = run_dstmd(dir, c.args);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(r.err.rfind("dstmd: error: ", 0), 0u) << r.err;
+  for (const auto& e : c.expected) EXPECT_NE(r.err.find(e), std::string::npos) << e << "\n" << r.err;
+  auto after = snapshot(dir);
+  if (c.name == "DiskCannotHoldTheOutputs") {
+    // Refused after claiming the directory: it holds the profile only, no stage, no state.
+    EXPECT_TRUE(after.count("p/profile.toml"));
+    EXPECT_FALSE(after.count("p/stage-01"));
+    EXPECT_FALSE(after.count("p/sweep.json"));
+    after.erase("p");
+    after.erase("p/profile.toml");
+  }
+  EXPECT_TRUE(after == before) << "the command changed files in " << dir;
+  fs::remove_all(dir);
+}
+
+INSTANTIATE_TEST_SUITE_P(Table, CliSweepBadInput, ::testing::ValuesIn(sweep_bad_cases()),
+                         [](const auto& info) { return info.param.name; });
+
+TEST(Cli, ASweepTwiceWithoutResumeIsRefusedAndTheFirstIsKept) {
+  const std::string dir = test::make_temp_dir("cli-sweep-twice");
+  write_file(dir + "/p.toml", kTinySweep);
+  ASSERT_EQ(run_dstmd(dir, "sweep p.toml").exit_code, 0);
+  const auto before = snapshot(dir);
+  const Result r = run_dstmd(dir, "sweep p.toml");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("already holds this sweep: continue it with 'dstmd sweep --resume'"),
+            std::string::npos)
+      << r.err;
+  EXPECT_TRUE(snapshot(dir) == before);
+  // --resume of a finished sweep runs nothing and changes no output.
+  const Result again = run_dstmd(dir, "sweep p.toml --resume");
+  EXPECT_EQ(again.exit_code, 0) << again.err;
+  auto now = snapshot(dir), then = before;
+  now.erase("p/sweep.json");
+  then.erase("p/sweep.json");
+  EXPECT_TRUE(now == then);
+  const Result status = run_dstmd(dir, "status p");
+  EXPECT_EQ(status.exit_code, 0) << status.err;
+  EXPECT_NE(status.out.find("2 of 2 stages done"), std::string::npos) << status.out;
+  EXPECT_EQ(run_dstmd(dir, "status nowhere").exit_code, 2);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace dstmd
