@@ -1,7 +1,10 @@
 #include <dstmd/app/ensemble.hpp>
 
 #include <fmt/format.h>
+#include <signal.h>
 #include <unistd.h>
+
+#include <cerrno>
 
 #include <cstdlib>
 #include <filesystem>
@@ -25,9 +28,13 @@ std::optional<int> env_int(const char* name) {
   return static_cast<int>(x);
 }
 
+std::string read_text(const std::string& path);
+
 /// Write `text` to `path` through a temporary file of this process (ranks may write the same
-/// file at once; each rename is atomic and the contents are equal).
+/// file at once; each rename is atomic and the contents are equal); nothing if it holds it.
 void write_shared_file(const std::string& path, const std::string& text) {
+  std::error_code ec;
+  if (fs::exists(path, ec) && read_text(path) == text) return;
   const std::string tmp = fmt::format("{}.tmp.{}", path, static_cast<long>(::getpid()));
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
@@ -45,6 +52,21 @@ std::string read_text(const std::string& path) {
   return s.str();
 }
 
+/// Temporary files of write_shared_file left by a killed process (its pid no longer runs).
+void remove_dead_temporaries(const fs::path& dir) {
+  std::error_code ec;
+  std::vector<fs::path> dead;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    const std::size_t at = name.find(".tmp.");
+    if (at == std::string::npos) continue;
+    const long pid = std::strtol(name.c_str() + at + 5, nullptr, 10);
+    if (pid > 0 && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH)
+      dead.push_back(e.path());
+  }
+  for (const auto& p : dead) fs::remove(p, ec);
+}
+
 /// The ensemble directory is this ensemble's or free; its profile.toml and ensemble.json.
 void claim_ensemble_directory(const RunProfile& p, const std::vector<RunProfile>& members) {
   const fs::path dir(p.sweep->directory);
@@ -53,6 +75,7 @@ void claim_ensemble_directory(const RunProfile& p, const std::vector<RunProfile>
   if (fs::exists(dir, ec)) {
     if (!fs::is_directory(dir, ec))
       throw profile_error(p, "sweep.directory", "'" + dir.string() + "' is not a directory");
+    remove_dead_temporaries(dir);
     if (fs::exists(prof, ec)) {
       const auto diff = profile_differences(read_text(prof.string()), prof.string(), p.text,
                                             p.source, {"run.threads", "sweep.checkpoint_minutes"});
