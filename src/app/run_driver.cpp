@@ -22,6 +22,7 @@
 #include <algorithm>
 #include <chrono>
 #include <dstmd/analysis/observables.hpp>
+#include <dstmd/app/cpu_contention.hpp>
 #include <dstmd/app/packing.hpp>
 #include <dstmd/app/run_driver.hpp>
 #include <dstmd/app/run_loop.hpp>
@@ -227,6 +228,8 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
   std::vector<std::unique_ptr<OutputSink>> sinks = profile_sinks(p);
   check_output_locations(sinks, mode, error);
   if (p.threads > 0) omp_set_num_threads(p.threads);
+  ThreadAdapter threads;  // fewer threads while other processes keep the CPUs busy
+  if (const auto line = threads.start(); line && options.log) *options.log << *line << std::endl;
   StartingPoint start = options.resume ? resume_point(p) : fresh_start(p, options.log);
   Simulation& sim = *start.sim;
   // Spacings given in strain become steps now that the box is known.
@@ -253,8 +256,9 @@ RunReport run_profile(const RunProfile& p, const RunOptions& options) {
   progress.start(stage.last());
   try {
     while (sim.step_count() < stage.last()) {
-      loop.run_to(progress.next_stop());
+      loop.run_to(std::min(progress.next_stop(), threads.next_stop(sim.step_count())));
       progress.report();
+      if (const auto line = threads.poll(); line && options.log) *options.log << *line << std::endl;
     }
     loop.finish();
   } catch (const NumericalInstability& e) {

@@ -23,6 +23,7 @@
 #include <chrono>
 #include <cmath>
 #include <dstmd/app/checkpoint_pair.hpp>
+#include <dstmd/app/cpu_contention.hpp>
 #include <dstmd/app/sinks.hpp>
 #include <dstmd/app/sweep.hpp>
 #include <dstmd/app/sweep_manifest.hpp>
@@ -173,6 +174,7 @@ class SweepRun {
   std::optional<SweepProgress> progress_;
   Clock::time_point last_checkpoint_ = Clock::now();
   bool stopped_ = false;
+  ThreadAdapter threads_;  // fewer threads while other processes keep the CPUs busy
 };
 
 Continuation SweepRun::start_fresh() {
@@ -461,6 +463,10 @@ bool SweepRun::run_stage(std::size_t k, bool inside) {
       piece = std::clamp<std::int64_t>(static_cast<std::int64_t>(rate * kPieceSeconds), 1,
                                        std::max<std::int64_t>(1, 4 * piece));
       progress_->update(sim.step_count());
+      if (const auto line = threads_.poll(); line && o_.log) {
+        progress_->interrupt();
+        *o_.log << *line << std::endl;
+      }
       if (sim.step_count() >= plan.last) break;
       const bool stop = o_.stop_requested && o_.stop_requested();
       const double since = std::chrono::duration<double>(Clock::now() - last_checkpoint_).count();
@@ -509,6 +515,7 @@ bool SweepRun::run_stage(std::size_t k, bool inside) {
 }
 
 SweepReport SweepRun::execute(bool existed) {
+  if (const auto line = threads_.start(); line && o_.log) *o_.log << *line << std::endl;
   std::optional<Continuation> c;
   if (existed) {
     c = find_resume_point();
