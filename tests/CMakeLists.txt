@@ -91,3 +91,10 @@ set_tests_properties(Cluster.EnsembleUnderMpirunEqualsTheMembersRunOneByOne
                      Cluster.EnsembleAsALocalSlurmJobArrayEqualsTheMembersRunOneByOne PROPERTIES
   SKIP_RETURN_CODE 77 RUN_SERIAL TRUE TIMEOUT 600
   ENVIRONMENT "ENSEMBLE_TEST_TIMEOUT=300;WITH_LOCAL_SLURM_TIMEOUT=400")
+# The kill -9 cycles through mpirun: an ensemble of two members under `mpirun -np 2`, its
+# whole session killed at 20 random moments (~90 s on 2 cores).
+add_test(NAME Cluster.EnsembleUnderMpirunSurvivesKillsAndResumesBitwise
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster/mpirun_kill_resume.sh
+                 $<TARGET_FILE:dstmd> ${CMAKE_CURRENT_BINARY_DIR}/cluster/mpirun_kill 20)
+set_tests_properties(Cluster.EnsembleUnderMpirunSurvivesKillsAndResumesBitwise PROPERTIES
+  SKIP_RETURN_CODE 77 RUN_SERIAL TRUE TIMEOUT 900)

@@ -35,6 +35,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "directory_lock.hpp"
 #include "run_start.hpp"
 #include "sweep_progress.hpp"
 
@@ -86,9 +87,23 @@ void remove_leftovers(const fs::path& dir) {
   for (const auto& p : old) fs::remove_all(p, ec);
 }
 
-/// The directory is this sweep's (or free for it): checked before anything is written.
-/// Returns whether it already held this sweep.
-bool claim_directory(const RunProfile& p, bool resume, std::ostream* log) {
+/// Locks the sweep directory (directory_lock.hpp) or refuses, naming the holder.
+DirectoryLock lock_directory(const RunProfile& p) {
+  std::string holder;
+  std::optional<DirectoryLock> lock = DirectoryLock::acquire(p.sweep->directory, holder);
+  if (!lock)
+    throw profile_error(p, "sweep.directory",
+                        "'" + p.sweep->directory + "' is in use by another dstmd process (" +
+                            holder + "); two processes on one sweep would mix their records: "
+                            "wait for it or stop it ('dstmd status " + p.sweep->directory + "')");
+  return std::move(*lock);
+}
+
+/// The directory is this sweep's (or free for it), and locked: checked before anything is
+/// written. Sets whether it already held this sweep.
+DirectoryLock claim_directory(const RunProfile& p, bool resume, std::ostream* log,
+                              bool& existed) {
+  existed = false;
   const fs::path dir(p.sweep->directory);
   std::error_code ec;
   const auto refuse = [&](const std::string& what) {
@@ -99,7 +114,14 @@ bool claim_directory(const RunProfile& p, bool resume, std::ostream* log) {
       throw refuse("'" + dir.string() + "' exists and is not a directory");
     const fs::path prof = dir / kProfileFile;
     if (!fs::exists(prof, ec)) {
-      if (!fs::is_empty(dir, ec))
+      // Empty but for a lock (a sweep starting this moment, or one killed before its
+      // profile was written): free, once the lock is ours.
+      bool foreign = false;
+      for (const auto& e : fs::directory_iterator(dir, ec)) {
+        const std::string name = e.path().filename().string();
+        foreign |= name != "lock" && name != "profile.toml.tmp";
+      }
+      if (foreign)
         throw refuse("'" + dir.string() +
                      "' exists and holds files but no dstmd sweep (no profile.toml); it is "
                      "never written to: choose another [sweep] directory");
@@ -118,8 +140,10 @@ bool claim_directory(const RunProfile& p, bool resume, std::ostream* log) {
         throw refuse("'" + dir.string() +
                      "' already holds this sweep: continue it with 'dstmd sweep --resume' (see "
                      "'dstmd status " + dir.string() + "'), or choose another directory");
+      DirectoryLock lock = lock_directory(p);
       remove_leftovers(dir);
-      return true;
+      existed = true;
+      return lock;
     }
   } else if (resume && log) {
     *log << "nothing to resume in " << dir.string() << ": starting the sweep\n";
@@ -127,8 +151,9 @@ bool claim_directory(const RunProfile& p, bool resume, std::ostream* log) {
   fs::create_directories(dir, ec);
   if (ec)
     throw refuse("cannot create the sweep directory '" + dir.string() + "': " + ec.message());
+  DirectoryLock lock = lock_directory(p);
   write_text_atomically((dir / kProfileFile).string(), p.text);
-  return false;
+  return lock;
 }
 
 double free_bytes(const std::string& dir) {
@@ -601,9 +626,12 @@ SweepReport run_sweep(const RunProfile& p, const SweepOptions& o) {
   if (p.ensemble)
     throw profile_error(p, "ensemble", "a profile with [ensemble] runs through run_ensemble");
   std::error_code ec;
-  const bool existed = o.plan_only
-                           ? fs::exists(fs::path(p.sweep->directory) / kProfileFile, ec)
-                           : claim_directory(p, o.resume, o.log);
+  bool existed = false;
+  std::optional<DirectoryLock> lock;  // held until the sweep returns
+  if (o.plan_only)
+    existed = fs::exists(fs::path(p.sweep->directory) / kProfileFile, ec);
+  else
+    lock.emplace(claim_directory(p, o.resume, o.log, existed));
   if (p.threads > 0) omp_set_num_threads(p.threads);
   SweepRun run(p, o);
   return run.execute(existed);

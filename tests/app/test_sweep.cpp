@@ -24,6 +24,7 @@
 #include <dstmd/core/input_error.hpp>
 #include <dstmd/io/checkpoint.hpp>
 
+#include "app/directory_lock.hpp"
 #include "app/run_start.hpp"
 #include "support/test_support.hpp"
 
@@ -316,11 +317,13 @@ TEST(Sweep, TheOffsetIsContinuousAcrossStagesAndAFunctionOfTheStepCount) {
   }
 }
 
-/// Every file below `dir` but the manifest, by relative path.
+/// Every file below `dir` but the manifest and the lock (they say how the run went), by
+/// relative path.
 std::map<std::string, std::string> sweep_files(const std::string& dir) {
   std::map<std::string, std::string> files;
   for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file() && e.path().filename() != "sweep.json")
+    if (e.is_regular_file() && e.path().filename() != "sweep.json" &&
+        e.path().filename() != "lock")
       files[fs::relative(e.path(), dir).string()] = read_file(e.path().string());
   return files;
 }
@@ -393,6 +396,27 @@ TEST(Sweep, ADirectoryHoldingSomethingElseIsNeverWrittenTo) {
   const RunProfile busy = load_profile(dir + "/sweep.toml", {"sweep.directory=busy"});
   EXPECT_THROW(run_sweep(busy, SweepOptions{}), InputError);
   EXPECT_EQ(read_file(dir + "/busy/notes.txt"), "mine\n");
+}
+
+TEST(Sweep, ASecondProcessOnTheSameSweepIsRefused) {
+  const std::string dir = test::make_temp_dir("sweep_lock");
+  const RunProfile p = small_sweep(dir);
+  fs::create_directories(p.sweep->directory);
+  std::string holder;
+  // Another open file description of the lock: as another process holding it.
+  std::optional<DirectoryLock> other = DirectoryLock::acquire(p.sweep->directory, holder);
+  ASSERT_TRUE(other);
+  try {
+    run_sweep(p, SweepOptions{});
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("in use by another dstmd process (pid "),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(p.sweep->directory + "/profile.toml"));
+  other.reset();  // released: the sweep runs
+  EXPECT_TRUE(run_sweep(p, SweepOptions{}).finished);
 }
 
 TEST(Sweep, EnsembleMembersRunOneAfterAnotherOrOneByIndex) {

@@ -99,8 +99,8 @@ done
 
 # Every file of the reference, bitwise; no file the reference lacks.
 status=0
-(cd reference/sweep && find . -type f ! -name sweep.json | sort) > ref.files
-(cd killed/sweep && find . -type f ! -name sweep.json | sort) > killed.files
+(cd reference/sweep && find . -type f ! -name sweep.json ! -name lock | sort) > ref.files
+(cd killed/sweep && find . -type f ! -name sweep.json ! -name lock | sort) > killed.files
 if ! diff ref.files killed.files > /dev/null; then
   echo "FAIL: the file lists differ:" >&2
   diff ref.files killed.files >&2 || true

@@ -797,6 +797,7 @@ TEST_P(CliSweepBadInput, ExitsTwoWithAMessageAndTouchesNoOutput) {
     EXPECT_FALSE(after.count("p/sweep.json"));
     after.erase("p");
     after.erase("p/profile.toml");
+    after.erase("p/lock");
   }
   EXPECT_TRUE(after == before) << "the command changed files in " << dir;
   fs::remove_all(dir);
@@ -820,8 +821,10 @@ TEST(Cli, ASweepTwiceWithoutResumeIsRefusedAndTheFirstIsKept) {
   const Result again = run_dstmd(dir, "sweep p.toml --resume");
   EXPECT_EQ(again.exit_code, 0) << again.err;
   auto now = snapshot(dir), then = before;
-  now.erase("p/sweep.json");
-  then.erase("p/sweep.json");
+  for (const char* f : {"p/sweep.json", "p/lock"}) {  // how the run went, not its results
+    now.erase(f);
+    then.erase(f);
+  }
   EXPECT_TRUE(now == then);
   const Result status = run_dstmd(dir, "status p");
   EXPECT_EQ(status.exit_code, 0) << status.err;

@@ -5,13 +5,13 @@
 # without interruption (the manifests sweep.json and ensemble.json excepted: they hold
 # times, hosts and paths).
 #
-#   tests/cluster/mpirun_kill_resume.sh DSTMD WORKDIR [CYCLES=20] [STRAIN=6]
+#   tests/cluster/mpirun_kill_resume.sh DSTMD WORKDIR [CYCLES=20] [STRAIN=16]
 # Exit 0 on success, 1 on failure, 77 without mpirun (skipped).
 set -euo pipefail
 dstmd=$1
 work=$2
 cycles=${3:-20}
-strain=${4:-6}
+strain=${4:-16}
 command -v mpirun > /dev/null || { echo "SKIPPED: mpirun not found (Debian: openmpi-bin)"; exit 77; }
 rm -rf "$work"
 mkdir -p "$work/reference" "$work/killed"
@@ -69,8 +69,8 @@ done
 "$dstmd" status killed/sweep > status.txt || { echo "FAIL: not done:" >&2; cat status.txt >&2; exit 1; }
 
 status=0
-(cd reference/sweep && find . -type f ! -name sweep.json ! -name ensemble.json | sort) > ref.files
-(cd killed/sweep && find . -type f ! -name sweep.json ! -name ensemble.json | sort) > killed.files
+(cd reference/sweep && find . -type f ! -name sweep.json ! -name ensemble.json ! -name lock | sort) > ref.files
+(cd killed/sweep && find . -type f ! -name sweep.json ! -name ensemble.json ! -name lock | sort) > killed.files
 if ! diff ref.files killed.files > /dev/null; then
   echo "FAIL: the file lists differ:" >&2
   diff ref.files killed.files >&2 || true

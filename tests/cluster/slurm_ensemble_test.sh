@@ -103,12 +103,12 @@ check_done() {
   note "$run: all $M members done"
 }
 
-# compare_runs A B: the same files (sweep.json aside, it records how the run went), each
+# compare_runs A B: the same files (sweep.json and lock aside: how the run went), each
 # byte for byte the same.
 compare_runs() {
   local a=$1 b=$2 la lb f n=0
-  la=$(cd "$a" && find . -type f ! -name sweep.json | LC_ALL=C sort)
-  lb=$(cd "$b" && find . -type f ! -name sweep.json | LC_ALL=C sort)
+  la=$(cd "$a" && find . -type f ! -name sweep.json ! -name lock | LC_ALL=C sort)
+  lb=$(cd "$b" && find . -type f ! -name sweep.json ! -name lock | LC_ALL=C sort)
   [[ $la == "$lb" ]] || fail "$a and $b hold different files:
 $(diff <(echo "$la") <(echo "$lb") || true)"
   while IFS= read -r f; do
