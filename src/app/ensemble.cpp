@@ -116,6 +116,24 @@ void claim_ensemble_directory(const RunProfile& p, const std::vector<RunProfile>
 
 }  // namespace
 
+std::optional<std::vector<EnsembleEntry>> read_ensemble_listing(const std::string& dir) {
+  std::error_code ec;
+  const fs::path path = fs::path(dir) / "ensemble.json";
+  if (!fs::exists(path, ec)) return std::nullopt;
+  std::ifstream in(path);
+  try {
+    const nlohmann::json j = nlohmann::json::parse(in);
+    std::vector<EnsembleEntry> members;
+    for (const auto& m : j.at("members"))
+      members.push_back({m.at("index").get<std::size_t>(),
+                         (fs::path(dir) / m.at("directory").get<std::string>()).string(),
+                         m.at("settings").get<std::string>()});
+    return members;
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path.string(), 0, "", std::string("not a readable ensemble file: ") + e.what());
+  }
+}
+
 RankShare rank_share_from_environment() {
   RankShare s;
   const auto take = [&](const char* rank, const char* size, const char* name) {

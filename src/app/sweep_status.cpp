@@ -8,8 +8,8 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 
+#include <dstmd/app/ensemble.hpp>
 #include <dstmd/app/sweep_manifest.hpp>
 #include <dstmd/core/input_error.hpp>
 
@@ -92,22 +92,14 @@ int print_sweep(const std::string& dir, std::ostream& out, bool brief) {
 
 int print_status(const std::string& dir, std::ostream& out) {
   std::error_code ec;
-  const fs::path ens = fs::path(dir) / "ensemble.json";
-  if (fs::exists(ens, ec)) {
-    std::ifstream in(ens);
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(in);
-    } catch (const nlohmann::json::exception& e) {
-      throw InputError(ens.string(), 0, "", std::string("not a readable ensemble file: ") + e.what());
-    }
-    const auto& members = j.at("members");
+  if (const auto listing = read_ensemble_listing(dir)) {
+    const std::vector<EnsembleEntry>& members = *listing;
     out << fmt::format("ensemble {}: {} members\n", dir, members.size());
     int code = 0;
     std::size_t finished = 0;
     for (const auto& m : members) {
-      const std::string sub = (fs::path(dir) / m.at("directory").get<std::string>()).string();
-      out << "  [" << m.at("settings").get<std::string>() << "] ";
+      const std::string& sub = m.directory;
+      out << "  [" << m.settings << "] ";
       if (!fs::exists(fs::path(sub) / "sweep.json", ec)) {
         out << fs::path(sub).filename().string() << ": not started\n";
         code = 3;

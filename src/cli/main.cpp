@@ -3,6 +3,7 @@
 //   dstmd sweep PROFILE.toml [--set ...]... [--resume] [--force] [--member I] [--list-members]
 //                            [--threads N]
 //   dstmd status DIR
+//   dstmd analyze DIR
 //   dstmd profile show [PROFILE.toml] [--set section.key=value]...
 //   dstmd --version
 // Without PROFILE the embedded default profile is used (outputs in the current directory).
@@ -18,6 +19,7 @@
 #include <csignal>
 #include <exception>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <new>
 #include <optional>
@@ -28,6 +30,7 @@
 #include <dstmd/core/input_error.hpp>
 #include <dstmd/app/profile.hpp>
 #include <dstmd/app/ensemble.hpp>
+#include <dstmd/app/flow_curve_analysis.hpp>
 #include <dstmd/app/run_driver.hpp>
 #include <dstmd/app/sweep.hpp>
 #include <dstmd/app/sweep_manifest.hpp>
@@ -133,6 +136,24 @@ int run_sweep_command(const std::string& path, const std::vector<std::string>& s
   return 0;
 }
 
+/// The flow curve of DIR into DIR/analysis/ (created; its files replaced: they are derived
+/// from the sweep's outputs and written again from them at any time).
+int run_analyze_command(const std::string& dir) {
+  const std::vector<dstmd::FlowCurve> curves = dstmd::analyze_flow_curves(dir);
+  const std::filesystem::path out = std::filesystem::path(dir) / "analysis";
+  std::filesystem::create_directories(out);
+  dstmd::write_flow_curve_csv((out / "flow_curve.csv").string(), curves);
+  {
+    std::ofstream report(out / "report.md");
+    dstmd::write_flow_curve_report(report, dir, curves);
+    if (!report) throw std::runtime_error("cannot write " + (out / "report.md").string());
+  }
+  dstmd::write_flow_curve_report(std::cout, dir, curves);
+  std::cout << "dstmd: wrote " << (out / "flow_curve.csv").string() << " and "
+            << (out / "report.md").string() << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -183,6 +204,13 @@ int main(int argc, char** argv) {
   status->add_option("directory", status_dir, "the sweep's or the ensemble's directory")
       ->required();
 
+  std::string analyze_dir;
+  CLI::App* analyze = app.add_subcommand(
+      "analyze", "the flow curve of a sweep or an ensemble: DIR/analysis/flow_curve.csv and "
+                 "report.md");
+  analyze->add_option("directory", analyze_dir, "the sweep's or the ensemble's directory")
+      ->required();
+
   CLI::App* profile_cmd = app.add_subcommand("profile", "inspect profiles");
   profile_cmd->require_subcommand(1);
   CLI::App* show = profile_cmd->add_subcommand(
@@ -221,6 +249,7 @@ int main(int argc, char** argv) {
                                plan_only);
     }
     if (*status) return dstmd::print_status(status_dir, std::cout);
+    if (*analyze) return run_analyze_command(analyze_dir);
     if (*show) {
       const dstmd::RunProfile profile = resolve_profile(profile_path, sets);
       std::cout << dstmd::resolved_profile_toml(profile);

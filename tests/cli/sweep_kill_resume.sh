@@ -50,13 +50,26 @@ cp reference/sweep.toml killed/sweep.toml
 
 "$dstmd" sweep reference/sweep.toml > reference.log
 
-# A clean stop by SIGTERM: exit 0, status "stopped".
-"$dstmd" sweep killed/sweep.toml > stop.log 2>&1 &
-pid=$!
-sleep 2.5
-kill -TERM "$pid"
-wait "$pid" || { echo "FAIL: a sweep stopped by SIGTERM did not exit 0" >&2; cat stop.log >&2; exit 1; }
-grep -q "sweep stopped at step" stop.log || { echo "FAIL: no stop message" >&2; cat stop.log >&2; exit 1; }
+# A clean stop by SIGTERM: exit 0, status "stopped". It comes once the running stage has
+# two wall-time checkpoints (the next part needs a previous one; a stage's end removes its
+# checkpoints, so on a loaded machine this may take more than one try).
+newest=""
+for try in 1 2 3 4 5; do
+  "$dstmd" sweep --resume killed/sweep.toml > stop.log 2>&1 &
+  pid=$!
+  for _ in $(seq 300); do
+    compgen -G "killed/sweep/stage-*/checkpoint.prev.ckpt" > /dev/null && break
+    sleep 0.1
+  done
+  sleep 0.3
+  kill -TERM "$pid"
+  wait "$pid" || { echo "FAIL: a sweep stopped by SIGTERM did not exit 0" >&2; cat stop.log >&2; exit 1; }
+  grep -q "sweep stopped at step" stop.log || { echo "FAIL: no stop message" >&2; cat stop.log >&2; exit 1; }
+  newest=$(ls -t killed/sweep/stage-*/checkpoint.ckpt 2>/dev/null | head -1)
+  [ -n "$newest" ] && [ -f "${newest%checkpoint.ckpt}checkpoint.prev.ckpt" ] && break
+  newest=""
+done
+[ -n "$newest" ] || { echo "FAIL: no stop with two checkpoints in 5 tries" >&2; exit 1; }
 if "$dstmd" status killed/sweep > status.txt; then
   echo "FAIL: the sweep finished before the SIGTERM: give a larger STRAIN" >&2
   exit 1
@@ -65,8 +78,6 @@ grep -q "status: stopped" status.txt || { echo "FAIL: status after SIGTERM:" >&2
 
 # The newest checkpoint corrupted (bytes in the middle overwritten): the resume names it and
 # continues from the previous one (stopped again by SIGTERM).
-newest=$(ls -t killed/sweep/stage-*/checkpoint.ckpt | head -1)
-[ -f "${newest%checkpoint.ckpt}checkpoint.prev.ckpt" ] || { echo "FAIL: no previous checkpoint" >&2; exit 1; }
 size=$(stat -c %s "$newest")
 printf 'garbage!' | dd of="$newest" bs=1 seek=$((size / 2)) conv=notrunc status=none
 "$dstmd" sweep --resume killed/sweep.toml > corrupt.log 2>&1 &

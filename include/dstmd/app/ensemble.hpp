@@ -43,6 +43,16 @@ struct EnsembleReport {
   bool stopped = false;
 };
 
+/// One member as ensemble.json lists it.
+struct EnsembleEntry {
+  std::size_t index = 0;
+  std::string directory;  ///< absolute: <ensemble directory>/member-NNNN
+  std::string settings;   ///< "system.phi = 0.8, system.seed = 2"
+};
+/// The members listed in DIR/ensemble.json, or nothing when DIR holds no ensemble; throws
+/// InputError naming the file when it is not readable.
+std::optional<std::vector<EnsembleEntry>> read_ensemble_listing(const std::string& dir);
+
 /// Run this process's members of `profile` (which has [ensemble]). Throws InputError for a
 /// bad member index or directory before writing anything.
 EnsembleReport run_ensemble(const RunProfile& profile, const EnsembleOptions& options);
