@@ -18,6 +18,8 @@
 #include <dstmd/app/sweep_manifest.hpp>
 #include <dstmd/core/input_error.hpp>
 
+#include "sweep_members.hpp"
+
 namespace dstmd {
 namespace {
 
@@ -30,36 +32,6 @@ const std::vector<std::string> kRecordQuantities = {
     "z_no_rattlers", "granular_temperature"};
 const std::vector<std::string> kPointQuantities = {"tangential_over_normal",
                                                    "sigma_xy_over_rate2"};
-
-/// A CSV with a header line (comment lines '#' skipped) as columns by name.
-std::map<std::string, std::vector<double>> read_csv_columns(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, 0, "", "cannot open the observables file");
-  std::string line;
-  std::vector<std::string> names;
-  std::map<std::string, std::vector<double>> columns;
-  int number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    if (line.empty() || line[0] == '#') continue;
-    std::stringstream s(line);
-    std::string cell;
-    if (names.empty()) {
-      while (std::getline(s, cell, ',')) names.push_back(cell);
-      continue;
-    }
-    std::size_t k = 0;
-    while (std::getline(s, cell, ',')) {
-      char* end = nullptr;
-      const double v = std::strtod(cell.c_str(), &end);
-      if (k >= names.size() || end == cell.c_str())
-        throw InputError(path, number, "", "not a row of numbers under the header");
-      columns[names[k++]].push_back(v);
-    }
-    if (k != names.size()) throw InputError(path, number, "", "a row cut short");
-  }
-  return columns;
-}
 
 const std::vector<double>& column(const std::map<std::string, std::vector<double>>& c,
                                   const std::string& name, const std::string& path) {
@@ -126,34 +98,8 @@ std::optional<StageMeans> stage_means(const std::string& path, double rate,
   return m;
 }
 
-struct Member {
-  std::string directory, label;
-};
-
-/// The members of DIR: one for a sweep, each of an ensemble.
-std::vector<Member> members_of(const std::string& dir) {
-  std::error_code ec;
-  if (const auto listing = read_ensemble_listing(dir)) {
-    std::vector<Member> out;
-    for (const auto& m : *listing) {
-      // The replicas of one curve differ in their seed only.
-      std::string label;
-      std::stringstream s(m.settings);
-      for (std::string item; std::getline(s, item, ',');) {
-        while (!item.empty() && item.front() == ' ') item.erase(0, 1);
-        if (item.rfind("system.seed", 0) == 0) continue;
-        label += (label.empty() ? "" : ", ") + item;
-      }
-      out.push_back({m.directory, label});
-    }
-    return out;
-  }
-  if (fs::exists(fs::path(dir) / "sweep.json", ec)) return {{dir, ""}};
-  throw InputError(dir, 0, "", "not a dstmd sweep or ensemble directory (no sweep.json or ensemble.json)");
-}
-
 /// The finished stages' means of one member.
-std::vector<StageMeans> member_stages(const Member& m, std::vector<std::string>& notes) {
+std::vector<StageMeans> member_stages(const SweepMember& m, std::vector<std::string>& notes) {
   const std::string manifest = (fs::path(m.directory) / "sweep.json").string();
   std::error_code ec;
   if (!fs::exists(manifest, ec)) {
@@ -268,7 +214,7 @@ const std::vector<std::string>& flow_curve_quantities() {
 std::vector<FlowCurve> analyze_flow_curves(const std::string& dir) {
   std::map<std::string, FlowCurve> curves;
   std::map<std::string, std::map<double, std::vector<StageMeans>>> by_rate;
-  for (const Member& m : members_of(dir)) {
+  for (const SweepMember& m : sweep_members(dir)) {
     FlowCurve& c = curves[m.label];
     c.label = m.label;
     c.members.push_back(m.directory);
