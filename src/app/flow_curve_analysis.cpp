@@ -33,20 +33,13 @@ const std::vector<std::string> kRecordQuantities = {
 const std::vector<std::string> kPointQuantities = {"tangential_over_normal",
                                                    "sigma_xy_over_rate2"};
 
-const std::vector<double>& column(const std::map<std::string, std::vector<double>>& c,
-                                  const std::string& name, const std::string& path) {
-  const auto it = c.find(name);
-  if (it == c.end()) throw InputError(path, 0, name, "the observables file has no column '" + name + "'");
-  return it->second;
-}
-
 /// The per-record series of kRecordQuantities from one stage's observables.
 std::vector<std::vector<double>> record_series(const std::string& path) {
   const auto c = read_csv_columns(path);
-  const auto& nxy = column(c, "sigma_n_xy", path);
-  const auto& txy = column(c, "sigma_t_xy", path);
-  const auto& tyx = column(c, "sigma_t_yx", path);
-  const auto& kxy = column(c, "sigma_k_xy", path);
+  const auto& nxy = csv_column(c, "sigma_n_xy", path);
+  const auto& txy = csv_column(c, "sigma_t_xy", path);
+  const auto& tyx = csv_column(c, "sigma_t_yx", path);
+  const auto& kxy = csv_column(c, "sigma_k_xy", path);
   const std::size_t n = nxy.size();
   std::vector<std::vector<double>> s(kRecordQuantities.size(), std::vector<double>(n));
   for (std::size_t r = 0; r < n; ++r) {
@@ -59,7 +52,7 @@ std::vector<std::vector<double>> record_series(const std::string& path) {
   }
   const std::vector<std::string> direct = {"pressure", "pressure_n", "pressure_t", "pressure_k",
                                            "z", "z_no_rattlers", "granular_temperature"};
-  for (std::size_t k = 0; k < direct.size(); ++k) s[5 + k] = column(c, direct[k], path);
+  for (std::size_t k = 0; k < direct.size(); ++k) s[5 + k] = csv_column(c, direct[k], path);
   return s;
 }
 
@@ -100,14 +93,13 @@ std::optional<StageMeans> stage_means(const std::string& path, double rate,
 
 /// The finished stages' means of one member.
 std::vector<StageMeans> member_stages(const SweepMember& m, std::vector<std::string>& notes) {
-  const std::string manifest = (fs::path(m.directory) / "sweep.json").string();
-  std::error_code ec;
-  if (!fs::exists(manifest, ec)) {
+  const std::optional<MemberRecord> rec = read_member(m);
+  if (!rec) {
     notes.push_back(m.directory + ": not started");
     return {};
   }
-  const SweepManifest man = read_manifest(manifest);
-  const RunProfile p = parse_profile(man.profile, manifest, m.directory);
+  const SweepManifest& man = rec->manifest;
+  const RunProfile& p = rec->profile;
   if (!p.observables) {
     notes.push_back(m.directory + ": the sweep writes no observables");
     return {};

@@ -23,22 +23,15 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::vector<double>& need(const std::map<std::string, std::vector<double>>& c,
-                                const std::string& name, const std::string& path) {
-  const auto it = c.find(name);
-  if (it == c.end()) throw InputError(path, 0, name, "the strips file has no column '" + name + "'");
-  return it->second;
-}
-
 /// One stage of one member, or nothing (with a note) when it cannot be analysed.
 std::optional<PowerPoint> stage_power(const std::string& path, double rate,
                                       std::vector<std::string>& notes) {
   const auto c = read_csv_columns(path);
-  const auto& strip = need(c, "strip", path);
-  const auto& pn = need(c, "power_n_lsq", path);
-  const auto& pt = need(c, "power_t_lsq", path);
-  const auto& couple = need(c, "couple_stress", path);
-  const auto& gd = need(c, "shear_rate_lsq", path);
+  const auto& strip = csv_column(c, "strip", path);
+  const auto& pn = csv_column(c, "power_n_lsq", path);
+  const auto& pt = csv_column(c, "power_t_lsq", path);
+  const auto& couple = csv_column(c, "couple_stress", path);
+  const auto& gd = csv_column(c, "shear_rate_lsq", path);
   const std::size_t strips =
       static_cast<std::size_t>(*std::max_element(strip.begin(), strip.end())) + 1;
   const std::size_t snapshots = strip.size() / strips;
@@ -121,11 +114,10 @@ std::vector<PowerCurve> analyze_local_power(const std::string& dir) {
   for (const SweepMember& m : sweep_members(dir)) {
     PowerCurve& c = curves[m.label];
     c.label = m.label;
-    const std::string manifest = (fs::path(m.directory) / "sweep.json").string();
-    std::error_code ec;
-    if (!fs::exists(manifest, ec)) continue;
-    const SweepManifest man = read_manifest(manifest);
-    const RunProfile prof = parse_profile(man.profile, manifest, m.directory);
+    const std::optional<MemberRecord> rec = read_member(m);
+    if (!rec) continue;
+    const SweepManifest& man = rec->manifest;
+    const RunProfile& prof = rec->profile;
     if (!prof.strips) {
       c.notes.push_back(m.directory + ": the sweep writes no strip profiles ([output.strips])");
       continue;

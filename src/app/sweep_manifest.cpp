@@ -78,6 +78,9 @@ void write_manifest(const std::string& path, SweepManifest m) {
                {"message", m.message},
                {"member", member},
                {"particles", m.particles},
+               {"lx", m.lx},
+               {"ly", m.ly},
+               {"small_diameter", m.small_diameter},
                {"host", m.host},
                {"pid", m.pid},
                {"updated", m.updated},
@@ -125,6 +128,9 @@ SweepManifest read_manifest(const std::string& path) {
       m.member_settings = j.at("member").at("settings").get<std::string>();
     }
     m.particles = j.at("particles").get<std::size_t>();
+    m.lx = j.value("lx", 0.0);
+    m.ly = j.value("ly", 0.0);
+    m.small_diameter = j.value("small_diameter", 0.0);
     m.host = j.at("host").get<std::string>();
     m.pid = j.at("pid").get<long>();
     m.updated = j.at("updated").get<std::string>();

@@ -63,4 +63,21 @@ std::vector<SweepMember> sweep_members(const std::string& dir) {
   throw InputError(dir, 0, "", "not a dstmd sweep or ensemble directory (no sweep.json or ensemble.json)");
 }
 
+std::optional<MemberRecord> read_member(const SweepMember& member) {
+  const std::string manifest = (fs::path(member.directory) / "sweep.json").string();
+  std::error_code ec;
+  if (!fs::exists(manifest, ec)) return std::nullopt;
+  MemberRecord r;
+  r.manifest = read_manifest(manifest);
+  r.profile = parse_profile(r.manifest.profile, manifest, member.directory);
+  return r;
+}
+
+const std::vector<double>& csv_column(const std::map<std::string, std::vector<double>>& table,
+                                      const std::string& name, const std::string& path) {
+  const auto it = table.find(name);
+  if (it == table.end()) throw InputError(path, 0, name, "the file has no column '" + name + "'");
+  return it->second;
+}
+
 }  // namespace dstmd

@@ -300,6 +300,9 @@ void SweepRun::load_manifest() {
   manifest_.member_index = p_.member_index;
   manifest_.member_settings = p_.member_label;
   manifest_.particles = sim_->particles().size();
+  manifest_.lx = sim_->box().lx();
+  manifest_.ly = sim_->box().ly();
+  manifest_.small_diameter = smallest_diameter(sim_->particles());
   for (std::size_t k = 0; k < stages_.size(); ++k) {
     StageRecord r;
     r.index = k + 1;

@@ -32,6 +32,7 @@
 #include <dstmd/app/ensemble.hpp>
 #include <dstmd/app/flow_curve_analysis.hpp>
 #include <dstmd/app/power_analysis.hpp>
+#include <dstmd/app/torque_analysis.hpp>
 #include <dstmd/app/run_driver.hpp>
 #include <dstmd/app/sweep.hpp>
 #include <dstmd/app/sweep_manifest.hpp>
@@ -142,13 +143,16 @@ int run_sweep_command(const std::string& path, const std::vector<std::string>& s
 int run_analyze_command(const std::string& dir) {
   const std::vector<dstmd::FlowCurve> curves = dstmd::analyze_flow_curves(dir);
   const std::vector<dstmd::PowerCurve> power = dstmd::analyze_local_power(dir);
+  const std::vector<dstmd::TorqueCurve> torque = dstmd::analyze_torque(dir);
   const std::filesystem::path out = std::filesystem::path(dir) / "analysis";
   std::filesystem::create_directories(out);
   dstmd::write_flow_curve_csv((out / "flow_curve.csv").string(), curves);
   dstmd::write_power_csv((out / "power.csv").string(), power);
+  dstmd::write_torque_csv((out / "torque.csv").string(), torque);
   const auto report = [&](std::ostream& o) {
     dstmd::write_flow_curve_report(o, dir, curves);
     dstmd::write_power_report(o, power);
+    dstmd::write_torque_report(o, torque);
   };
   {
     std::ofstream file(out / "report.md");
@@ -156,7 +160,8 @@ int run_analyze_command(const std::string& dir) {
     if (!file) throw std::runtime_error("cannot write " + (out / "report.md").string());
   }
   report(std::cout);
-  std::cout << "dstmd: wrote flow_curve.csv, power.csv and report.md in " << out.string() << "\n";
+  std::cout << "dstmd: wrote flow_curve.csv, power.csv, torque.csv and report.md in "
+            << out.string() << "\n";
   return 0;
 }
 
@@ -212,8 +217,8 @@ int main(int argc, char** argv) {
 
   std::string analyze_dir;
   CLI::App* analyze = app.add_subcommand(
-      "analyze", "the flow curve and the local power of a sweep or an ensemble: "
-                 "DIR/analysis/flow_curve.csv, power.csv and report.md");
+      "analyze", "the flow curve, local power and mean torque of a sweep or an ensemble: "
+                 "DIR/analysis/flow_curve.csv, power.csv, torque.csv and report.md");
   analyze->add_option("directory", analyze_dir, "the sweep's or the ensemble's directory")
       ->required();
 

@@ -5,7 +5,8 @@
 // trusts the checkpoints and the profile, not this file (a lost manifest is rewritten).
 //
 // {"format": "dstmd-sweep 1", "dstmd": {"version", "commit"}, "profile": "<canonical TOML>",
-//  "profile_source", "member": {"index", "settings"} or null, "status", "particles",
+//  "profile_source", "member": {"index", "settings"} or null, "status", "particles", "lx",
+//  "ly", "small_diameter",
 //  "host", "pid", "updated" (UTC ISO 8601), "updated_unix",
 //  "stages": [{"index" (1-based), "directory", "rate", "strain", "first_step", "last_step",
 //              "steps", "status", "step", "wall_seconds", "ns_per_particle_step",
@@ -40,6 +41,9 @@ struct SweepManifest {
   std::string status = "created";  ///< created, running, stopped, failed, done
   std::string message;             ///< why it stopped or failed, if it did
   std::size_t particles = 0;
+  /// The box and the small diameter (the paper's gamma = true strain Ly / d_small); 0 in
+  /// manifests written before they were recorded.
+  double lx = 0, ly = 0, small_diameter = 0;
   std::string host;
   long pid = 0;
   std::string updated;
