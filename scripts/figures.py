@@ -35,6 +35,20 @@ def table(path):
     return np.atleast_1d(data)
 
 
+def rate_axis(ax, ylabel, log_y=False):
+    ax.set_xscale("log")
+    if log_y:
+        ax.set_yscale("log")
+    ax.set_xlabel(r"shear rate $\dot\gamma$")
+    ax.set_ylabel(ylabel)
+
+
+def save(fig, out):
+    fig.tight_layout()
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+
+
 def curves(data):
     return sorted(set(int(c) for c in data["curve"]))
 
@@ -52,14 +66,9 @@ def flow_curve(data, out):
         r = np.array(sorted(d["rate"]))
         ref = d["sigma_xy"][np.argmin(d["rate"])] * (r / r[0]) ** 2
         ax.plot(r, ref, "k:", lw=1, label=r"$\propto \dot\gamma^2$ (Bagnold)")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel(r"shear rate $\dot\gamma$")
-    ax.set_ylabel("shear stress")
+    rate_axis(ax, "shear stress", log_y=True)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out, dpi=130)
-    plt.close(fig)
+    save(fig, out)
 
 
 def coordination(data, out):
@@ -70,13 +79,9 @@ def coordination(data, out):
         ax.errorbar(d["rate"], d["z_no_rattlers"], yerr=d["z_no_rattlers_error"], marker="s",
                     capsize=2, label="z without rattlers")
     ax.axhline(3.0, color="k", ls=":", lw=1, label=r"$z_J = 3$")
-    ax.set_xscale("log")
-    ax.set_xlabel(r"shear rate $\dot\gamma$")
-    ax.set_ylabel("coordination number")
+    rate_axis(ax, "coordination number")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out, dpi=130)
-    plt.close(fig)
+    save(fig, out)
 
 
 def power(data, out):
@@ -99,17 +104,10 @@ def power(data, out):
         b.errorbar(d["rate"], d["rate_negative_couple_positive"],
                    yerr=d["rate_negative_couple_positive_error"], marker="^", capsize=2,
                    label=r"$P(\dot\gamma<0, \delta\sigma>0)$")
-    a.set_xscale("log")
-    a.set_yscale("log")
-    a.set_xlabel(r"shear rate $\dot\gamma$")
-    a.set_ylabel(r"$1/\beta = T_e/\tau_e$")
-    b.set_xscale("log")
-    b.set_xlabel(r"shear rate $\dot\gamma$")
-    b.set_ylabel("probability")
+    rate_axis(a, r"$1/\beta = T_e/\tau_e$", log_y=True)
+    rate_axis(b, "probability")
     b.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out, dpi=130)
-    plt.close(fig)
+    save(fig, out)
 
 
 def main():
