@@ -14,6 +14,8 @@
 
 #include <dstmd/core/input_error.hpp>
 
+#include "text_file.hpp"
+
 namespace dstmd {
 namespace {
 
@@ -28,28 +30,11 @@ std::optional<int> env_int(const char* name) {
   return static_cast<int>(x);
 }
 
-std::string read_text(const std::string& path);
-
-/// Write `text` to `path` through a temporary file of this process (ranks may write the same
-/// file at once; each rename is atomic and the contents are equal); nothing if it holds it.
+/// `text` into `path` unless it holds it already (every rank writes the same files).
 void write_shared_file(const std::string& path, const std::string& text) {
   std::error_code ec;
-  if (fs::exists(path, ec) && read_text(path) == text) return;
-  const std::string tmp = fmt::format("{}.tmp.{}", path, static_cast<long>(::getpid()));
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
-    out.flush();
-    if (!out) throw std::runtime_error("cannot write '" + tmp + "'");
-  }
-  fs::rename(tmp, path);
-}
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  if (fs::exists(path, ec) && read_text_file(path) == text) return;
+  replace_text_file(path, text);
 }
 
 /// Temporary files of write_shared_file left by a killed process (its pid no longer runs).
@@ -77,7 +62,7 @@ void claim_ensemble_directory(const RunProfile& p, const std::vector<RunProfile>
       throw profile_error(p, "sweep.directory", "'" + dir.string() + "' is not a directory");
     remove_dead_temporaries(dir);
     if (fs::exists(prof, ec)) {
-      const auto diff = profile_differences(read_text(prof.string()), prof.string(), p.text,
+      const auto diff = profile_differences(read_text_file(prof.string()), prof.string(), p.text,
                                             p.source, {"run.threads", "sweep.checkpoint_minutes"});
       if (!diff.empty())
         throw profile_error(p, "sweep.directory",

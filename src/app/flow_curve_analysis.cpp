@@ -93,23 +93,14 @@ std::optional<StageMeans> stage_means(const std::string& path, double rate,
 
 /// The finished stages' means of one member.
 std::vector<StageMeans> member_stages(const SweepMember& m, std::vector<std::string>& notes) {
-  const std::optional<MemberRecord> rec = read_member(m);
-  if (!rec) {
-    notes.push_back(m.directory + ": not started");
-    return {};
-  }
-  const SweepManifest& man = rec->manifest;
-  const RunProfile& p = rec->profile;
-  if (!p.observables) {
-    notes.push_back(m.directory + ": the sweep writes no observables");
-    return {};
-  }
+  const auto observables = [](const RunProfile& p) -> std::optional<std::string> {
+    if (!p.observables) return std::nullopt;
+    return p.observables->file;
+  };
   std::vector<StageMeans> out;
-  for (const auto& s : man.stages) {
-    if (s.status != "done") continue;
-    const std::string path = (fs::path(m.directory) / s.directory / p.observables->file).string();
-    if (auto means = stage_means(path, s.rate, notes)) out.push_back(std::move(*means));
-  }
+  for (const StageFile& s :
+       finished_stage_files(m, observables, "the sweep writes no observables", true, notes))
+    if (auto means = stage_means(s.path, s.rate, notes)) out.push_back(std::move(*means));
   return out;
 }
 
@@ -190,8 +181,6 @@ void fit_branches(FlowCurve& c) {
                                   x.size()));
 }
 
-std::string pm(const Estimate& e) { return fmt::format("{:.4g} ± {:.2g}", e.value, e.error); }
-
 }  // namespace
 
 const std::vector<std::string>& flow_curve_quantities() {
@@ -259,8 +248,8 @@ void write_flow_curve_report(std::ostream& out, const std::string& dir,
       const auto& v = p.values;
       out << fmt::format("| {:.4g} | {} | {}{} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
                          p.rate, p.replicas, p.samples, p.settled ? "" : " (not settled)",
-                         pm(v[0]), pm(v[1]), pm(v[2]), pm(v[12]), pm(v[5]), pm(v[9]), pm(v[10]),
-                         pm(v[11]), pm(v[13]));
+                         plus_minus(v[0]), plus_minus(v[1]), plus_minus(v[2]), plus_minus(v[12]), plus_minus(v[5]), plus_minus(v[9]), plus_minus(v[10]),
+                         plus_minus(v[11]), plus_minus(v[13]));
     }
     out << "\n";
     if (c.jump) {
@@ -268,7 +257,7 @@ void write_flow_curve_report(std::ostream& out, const std::string& dir,
           "Largest rise of sigma_xy / rate^2 between adjacent rates: {:.4g} -> {:.4g} (gd_c ~ "
           "{:.3g}), stress ratio {}: {}.\n\n",
           c.jump->rate_below, c.jump->rate_above, c.jump->critical_rate,
-          pm(c.jump->stress_ratio),
+          plus_minus(c.jump->stress_ratio),
           c.discontinuous ? fmt::format("sigma / rate^2 rises more than {:g}x: a discontinuous "
                                         "thickening", kJumpFactor)
                           : fmt::format("no rise of sigma / rate^2 beyond {:g}x: no "
@@ -279,13 +268,13 @@ void write_flow_curve_report(std::ostream& out, const std::string& dir,
       out << fmt::format("Power law sigma_xy = a rate^n {}: n = {}, a = {} (chi^2/dof {:.3g}; "
                          "Bagnold: n = 2).\n\n",
                          c.discontinuous ? "below the jump" : "over all rates",
-                         pm(c.bagnold->exponent), pm(c.bagnold->amplitude),
+                         plus_minus(c.bagnold->exponent), plus_minus(c.bagnold->amplitude),
                          c.bagnold->chi_square.per_dof());
     if (c.herschel_bulkley)
       out << fmt::format("Herschel-Bulkley above the jump: sigma_y = {}, k = {}, n = {} "
                          "(chi^2/dof {:.3g}).\n\n",
-                         pm(c.herschel_bulkley->yield_stress),
-                         pm(c.herschel_bulkley->consistency), pm(c.herschel_bulkley->exponent),
+                         plus_minus(c.herschel_bulkley->yield_stress),
+                         plus_minus(c.herschel_bulkley->consistency), plus_minus(c.herschel_bulkley->exponent),
                          c.herschel_bulkley->chi_square.per_dof());
     for (const auto& n : c.notes) out << "- " << n << "\n";
     if (!c.notes.empty()) out << "\n";

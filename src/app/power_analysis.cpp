@@ -104,8 +104,6 @@ PowerPoint combine(const std::vector<PowerPoint>& r) {
   return p;
 }
 
-std::string pm(const Estimate& e) { return fmt::format("{:.4g} ± {:.2g}", e.value, e.error); }
-
 }  // namespace
 
 std::vector<PowerCurve> analyze_local_power(const std::string& dir) {
@@ -114,19 +112,13 @@ std::vector<PowerCurve> analyze_local_power(const std::string& dir) {
   for (const SweepMember& m : sweep_members(dir)) {
     PowerCurve& c = curves[m.label];
     c.label = m.label;
-    const std::optional<MemberRecord> rec = read_member(m);
-    if (!rec) continue;
-    const SweepManifest& man = rec->manifest;
-    const RunProfile& prof = rec->profile;
-    if (!prof.strips) {
-      c.notes.push_back(m.directory + ": the sweep writes no strip profiles ([output.strips])");
-      continue;
-    }
-    for (const auto& s : man.stages) {
-      if (s.status != "done") continue;
-      const std::string path = (fs::path(m.directory) / s.directory / prof.strips->file).string();
-      if (auto pt = stage_power(path, s.rate, c.notes)) by_rate[m.label][s.rate].push_back(*pt);
-    }
+    const auto strips = [](const RunProfile& p) -> std::optional<std::string> {
+      if (!p.strips) return std::nullopt;
+      return p.strips->file;
+    };
+    for (const StageFile& s : finished_stage_files(
+             m, strips, "the sweep writes no strip profiles ([output.strips])", false, c.notes))
+      if (auto pt = stage_power(s.path, s.rate, c.notes)) by_rate[m.label][s.rate].push_back(*pt);
   }
   std::vector<PowerCurve> out;
   for (auto& [label, c] : curves) {
@@ -167,9 +159,9 @@ void write_power_report(std::ostream& out, const std::vector<PowerCurve>& curves
            "P(ds < 0, gd > 0) | P(gd < 0, ds > 0) |\n|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& p : c.points)
       out << fmt::format("| {:.4g} | {} | {} | {} | {:.3g} | {} | {} | {} | {} |\n", p.rate,
-                         p.replicas, p.snapshots, pm(p.inverse_beta), p.linearity_per_dof,
-                         p.bins, pm(p.negative_power), pm(p.couple_negative_rate_positive),
-                         pm(p.rate_negative_couple_positive));
+                         p.replicas, p.snapshots, plus_minus(p.inverse_beta), p.linearity_per_dof,
+                         p.bins, plus_minus(p.negative_power), plus_minus(p.couple_negative_rate_positive),
+                         plus_minus(p.rate_negative_couple_positive));
     out << "\n";
     for (const auto& n : c.notes) out << "- " << n << "\n";
     if (!c.notes.empty()) out << "\n";

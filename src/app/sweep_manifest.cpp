@@ -5,15 +5,14 @@
 
 #include <cerrno>
 #include <chrono>
-#include <cstdio>
-#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <stdexcept>
 
 #include <dstmd/core/input_error.hpp>
+
+#include "text_file.hpp"
 
 namespace dstmd {
 
@@ -88,25 +87,7 @@ void write_manifest(const std::string& path, SweepManifest m) {
                {"profile_source", m.profile_source},
                {"profile", m.profile},
                {"stages", stages}};
-  // A unique temporary name: several ranks may write an ensemble's files at once.
-  const std::string tmp = fmt::format("{}.tmp.{}", path, m.pid);
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << j.dump(1) << "\n";
-    out.flush();
-    if (!out) {
-      const int err = errno;
-      std::remove(tmp.c_str());
-      throw std::runtime_error(
-          fmt::format("cannot write manifest '{}': {}", tmp, std::strerror(err)));
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int err = errno;
-    std::remove(tmp.c_str());
-    throw std::runtime_error(
-        fmt::format("cannot rename '{}' to '{}': {}", tmp, path, std::strerror(err)));
-  }
+  replace_text_file(path, j.dump(1) + "\n");
 }
 
 SweepManifest read_manifest(const std::string& path) {

@@ -1,11 +1,14 @@
 #include "sweep_members.hpp"
 
+#include <fmt/format.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include <dstmd/app/ensemble.hpp>
+#include <dstmd/app/sweep_manifest.hpp>
 #include <dstmd/core/input_error.hpp>
 
 namespace dstmd {
@@ -63,14 +66,36 @@ std::vector<SweepMember> sweep_members(const std::string& dir) {
   throw InputError(dir, 0, "", "not a dstmd sweep or ensemble directory (no sweep.json or ensemble.json)");
 }
 
-std::optional<MemberRecord> read_member(const SweepMember& member) {
-  const std::string manifest = (fs::path(member.directory) / "sweep.json").string();
+std::vector<StageFile> finished_stage_files(
+    const SweepMember& member,
+    const std::function<std::optional<std::string>(const RunProfile&)>& file_of,
+    const std::string& missing, bool note_not_started, std::vector<std::string>& notes) {
+  const std::string path = (fs::path(member.directory) / "sweep.json").string();
   std::error_code ec;
-  if (!fs::exists(manifest, ec)) return std::nullopt;
-  MemberRecord r;
-  r.manifest = read_manifest(manifest);
-  r.profile = parse_profile(r.manifest.profile, manifest, member.directory);
-  return r;
+  if (!fs::exists(path, ec)) {
+    if (note_not_started) notes.push_back(member.directory + ": not started");
+    return {};
+  }
+  const SweepManifest manifest = read_manifest(path);
+  const RunProfile profile = parse_profile(manifest.profile, path, member.directory);
+  const std::optional<std::string> file = file_of(profile);
+  if (!file) {
+    notes.push_back(member.directory + ": " + missing);
+    return {};
+  }
+  const double gamma_per_strain = manifest.ly > 0 && manifest.small_diameter > 0
+                                      ? manifest.ly / manifest.small_diameter
+                                      : 0.0;
+  std::vector<StageFile> stages;
+  for (const auto& s : manifest.stages)
+    if (s.status == "done")
+      stages.push_back({s.rate, (fs::path(member.directory) / s.directory / *file).string(),
+                        gamma_per_strain});
+  return stages;
+}
+
+std::string plus_minus(const Estimate& e) {
+  return fmt::format("{:.4g} ± {:.2g}", e.value, e.error);
 }
 
 const std::vector<double>& csv_column(const std::map<std::string, std::vector<double>>& table,

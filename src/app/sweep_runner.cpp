@@ -33,11 +33,11 @@
 #include <dstmd/io/checkpoint.hpp>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
 #include "directory_lock.hpp"
 #include "run_start.hpp"
 #include "sweep_progress.hpp"
+#include "text_file.hpp"
 
 namespace dstmd {
 namespace {
@@ -54,24 +54,6 @@ constexpr const char* kFinalCheckpoint = "final.ckpt";
 /// Wall time of one piece of the loop between looks at stop requests and checkpoints.
 constexpr double kPieceSeconds = 0.5;
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-void write_text_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
-    out.flush();
-    if (!out) throw std::runtime_error("cannot write '" + tmp + "'");
-  }
-  fs::rename(tmp, path);
-}
-
 /// What a killed process of this sweep can leave behind: a projection's scratch directory,
 /// temporaries of the manifest and of profile.toml (checkpoints and data files use fixed
 /// temporary names that the next write replaces).
@@ -81,7 +63,7 @@ void remove_leftovers(const fs::path& dir) {
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     const std::string name = e.path().filename().string();
     if (name.rfind(".projection-", 0) == 0 || name.rfind("sweep.json.tmp.", 0) == 0 ||
-        name == "profile.toml.tmp")
+        name.rfind("profile.toml.tmp.", 0) == 0)
       old.push_back(e.path());
   }
   for (const auto& p : old) fs::remove_all(p, ec);
@@ -119,7 +101,7 @@ DirectoryLock claim_directory(const RunProfile& p, bool resume, std::ostream* lo
       bool foreign = false;
       for (const auto& e : fs::directory_iterator(dir, ec)) {
         const std::string name = e.path().filename().string();
-        foreign |= name != "lock" && name != "profile.toml.tmp";
+        foreign |= name != "lock" && name.rfind("profile.toml.tmp.", 0) != 0;
       }
       if (foreign)
         throw refuse("'" + dir.string() +
@@ -127,7 +109,7 @@ DirectoryLock claim_directory(const RunProfile& p, bool resume, std::ostream* lo
                      "never written to: choose another [sweep] directory");
     } else {
       const std::vector<std::string> diff =
-          profile_differences(read_text(prof.string()), prof.string(), p.text, p.source,
+          profile_differences(read_text_file(prof.string()), prof.string(), p.text, p.source,
                               kResumableKeys);
       if (!diff.empty()) {
         std::string keys;
@@ -152,7 +134,7 @@ DirectoryLock claim_directory(const RunProfile& p, bool resume, std::ostream* lo
   if (ec)
     throw refuse("cannot create the sweep directory '" + dir.string() + "': " + ec.message());
   DirectoryLock lock = lock_directory(p);
-  write_text_atomically((dir / kProfileFile).string(), p.text);
+  replace_text_file((dir / kProfileFile).string(), p.text);
   return lock;
 }
 

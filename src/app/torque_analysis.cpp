@@ -97,18 +97,17 @@ std::vector<TorqueCurve> analyze_torque(const std::string& dir) {
   for (const SweepMember& m : sweep_members(dir)) {
     TorqueCurve& c = curves[m.label];
     c.label = m.label;
-    const std::optional<MemberRecord> rec = read_member(m);
-    if (!rec) continue;
-    const SweepManifest& man = rec->manifest;
-    const RunProfile& prof = rec->profile;
-    if (!prof.observables || !(man.ly > 0) || !(man.small_diameter > 0)) {
-      c.notes.push_back(m.directory + ": no observables, or a manifest without the box");
-      continue;
-    }
-    for (const auto& s : man.stages) {
-      if (s.status != "done") continue;
-      const std::string path = (fs::path(m.directory) / s.directory / prof.observables->file).string();
-      if (auto p = stage_torque(path, s.rate, man.ly / man.small_diameter, c.notes))
+    const auto observables = [](const RunProfile& p) -> std::optional<std::string> {
+      if (!p.observables) return std::nullopt;
+      return p.observables->file;
+    };
+    for (const StageFile& s :
+         finished_stage_files(m, observables, "the sweep writes no observables", false, c.notes)) {
+      if (!(s.gamma_per_strain > 0)) {
+        c.notes.push_back(m.directory + ": the manifest does not record the box (gamma unknown)");
+        break;
+      }
+      if (auto p = stage_torque(s.path, s.rate, s.gamma_per_strain, c.notes))
         by_rate[m.label][s.rate].push_back(std::move(*p));
     }
   }

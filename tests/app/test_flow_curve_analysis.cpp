@@ -40,10 +40,6 @@ std::string fmt_double(double v) {
 /// (phi 0.9), after an exponential transient of +50 % decaying over 100 records; z = 3.1.
 void write_stage(const std::string& path, double rate, std::uint64_t seed, std::size_t rows) {
   test::SplitMix g{seed};
-  const auto gauss = [&] {
-    const double u = std::fmax(g.uniform(), 1e-300), v = g.uniform();
-    return std::sqrt(-2 * std::log(u)) * std::cos(2 * M_PI * v);
-  };
   std::ofstream f(path);
   const auto& cols = observable_columns();
   for (std::size_t k = 0; k < cols.size(); ++k) f << (k ? "," : "") << cols[k];
@@ -51,7 +47,7 @@ void write_stage(const std::string& path, double rate, std::uint64_t seed, std::
   const double s = true_stress(rate);
   double noise = 0;
   for (std::size_t r = 0; r < rows; ++r) {
-    noise = 0.9 * noise + std::sqrt(1 - 0.81) * 0.05 * gauss();
+    noise = 0.9 * noise + std::sqrt(1 - 0.81) * 0.05 * g.gaussian();
     const double factor = 1 + noise + 0.5 * std::exp(-static_cast<double>(r) / 100.0);
     for (std::size_t k = 0; k < cols.size(); ++k) {
       double v = 0;

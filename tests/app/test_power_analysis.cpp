@@ -29,17 +29,13 @@ TEST(PowerAnalysis, GaussianStripPowersGiveTheirExactInverseBetaAndOrthantProbab
   const std::size_t strips = 20, snapshots = 600;
   fs::create_directories(dir + "/stage-01");
   test::SplitMix g{7};
-  const auto gauss = [&] {
-    const double u = std::fmax(g.uniform(), 1e-300), v = g.uniform();
-    return std::sqrt(-2 * std::log(u)) * std::cos(2 * M_PI * v);
-  };
   {
     std::ofstream f(dir + "/stage-01/strips.csv");
     f << "# synthetic\nstep,strip,power_n_lsq,power_t_lsq,couple_stress,shear_rate_lsq\n";
     for (std::size_t t = 0; t < snapshots; ++t)
       for (std::size_t k = 0; k < strips; ++k)
-        f << t << "," << k << "," << m + s * gauss() << ",0," << -0.5 + gauss() << ","
-          << 1.0 + gauss() << "\n";
+        f << t << "," << k << "," << m + s * g.gaussian() << ",0," << -0.5 + g.gaussian() << ","
+          << 1.0 + g.gaussian() << "\n";
   }
   SweepManifest man;
   man.profile = "[system]\nn = 64\n[sweep]\nrates = [1e-3]\nstrain = 1\n[output.strips]\nevery = 10\n";

@@ -24,10 +24,6 @@ namespace fs = std::filesystem;
 std::string write_sweep(const std::string& dir, double gamma_rel, std::size_t n) {
   fs::create_directories(dir + "/stage-01");
   test::SplitMix g{3};
-  const auto gauss = [&] {
-    const double u = std::fmax(g.uniform(), 1e-300), v = g.uniform();
-    return std::sqrt(-2 * std::log(u)) * std::cos(2 * M_PI * v);
-  };
   const double d = 0.1;
   const double r = gamma_rel > 0 ? std::exp(-d / gamma_rel) : 0.0;
   const double a1 = 2 * r * std::cos(M_PI * d), a2 = -r * r;
@@ -35,7 +31,7 @@ std::string write_sweep(const std::string& dir, double gamma_rel, std::size_t n)
   f << "step,strain,sigma_n_xy,torque_mean\n";
   double x1 = 0, x2 = 0;
   for (std::size_t k = 0; k < n + 200; ++k) {
-    const double x = a1 * x1 + a2 * x2 + gauss();
+    const double x = a1 * x1 + a2 * x2 + g.gaussian();
     x2 = x1;
     x1 = x;
     if (k >= 200) f << k << "," << 0.01 * static_cast<double>(k - 200) << ",1e-3," << x << "\n";

@@ -3,6 +3,7 @@
 
 #include <omp.h>
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 
@@ -44,6 +45,11 @@ struct SplitMix {
   }
   double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
   double symmetric() { return 2.0 * uniform() - 1.0; }                       // [-1, 1)
+  /// A standard normal deviate (Box-Muller from two uniforms).
+  double gaussian() {
+    const double u = std::fmax(uniform(), 1e-300), v = uniform();
+    return std::sqrt(-2.0 * std::log(u)) * std::cos(2.0 * M_PI * v);
+  }
 };
 
 /// n particles with ids 1..n, radius r, mass pi r^2, at rest at the given positions.

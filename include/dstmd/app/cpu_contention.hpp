@@ -2,10 +2,9 @@
 // thread count that follows from it.
 //
 // libgomp's threads spin at barriers. When another process takes one of 2 cores, dstmd's two
-// threads time-share the other, each spinning while the other is descheduled: a step ran
-// 100-250x slower than on one thread in an earlier measurement, 2-4x beside one busy loop
-// in bench/RESULTS.md section 15. Results are bitwise independent of the thread count, so
-// the run loops may change it between pieces of work:
+// threads time-share the other, each spinning while the other is descheduled, and a step
+// runs several times slower than on one thread. Results are bitwise independent of the
+// thread count, so the run loops may change it between pieces of work:
 //
 //   ThreadAdapter threads;                       // requested = omp_get_max_threads()
 //   if (auto line = threads.start()) log(*line); // ~0.2 s sample before the first step
