@@ -9,6 +9,7 @@
 # Longer by hand: CYCLES=200 STRAIN=80 (about 2.5 s of sweep per unit of strain on 2 cores).
 # Exit 0 on success; prints the cycles survived.
 set -euo pipefail
+source "$(dirname "$0")/compare_sweeps.sh"
 dstmd=$1
 work=$2
 cycles=${3:-20}
@@ -109,21 +110,7 @@ done
 "$dstmd" status killed/sweep > status.txt || { echo "FAIL: not done:"; cat status.txt; exit 1; } >&2
 
 # Every file of the reference, bitwise; no file the reference lacks.
-status=0
-(cd reference/sweep && find . -type f ! -name sweep.json ! -name lock | sort) > ref.files
-(cd killed/sweep && find . -type f ! -name sweep.json ! -name lock | sort) > killed.files
-if ! diff ref.files killed.files > /dev/null; then
-  echo "FAIL: the file lists differ:" >&2
-  diff ref.files killed.files >&2 || true
-  status=1
-fi
-while read -r f; do
-  if ! cmp -s "reference/sweep/$f" "killed/sweep/$f"; then
-    echo "FAIL: $f differs from the uninterrupted sweep's" >&2
-    status=1
-  fi
-done < ref.files
-[ "$status" -eq 0 ] || exit 1
+compare_sweeps reference/sweep killed/sweep || exit 1
 echo "OK: $killed kill -9 cycles, a SIGTERM stop and a corrupt checkpoint survived;" \
-  "$(wc -l < ref.files) files bitwise equal"
+  "$compared_files files bitwise equal"
 grep -h "^resume:" killed.log corrupt.log | sed 's/^/  /' || true

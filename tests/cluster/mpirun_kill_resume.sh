@@ -8,6 +8,7 @@
 #   tests/cluster/mpirun_kill_resume.sh DSTMD WORKDIR [CYCLES=20] [STRAIN=16]
 # Exit 0 on success, 1 on failure, 77 without mpirun (skipped).
 set -euo pipefail
+source "$(dirname "$0")/../cli/compare_sweeps.sh"
 dstmd=$1
 work=$2
 cycles=${3:-20}
@@ -68,17 +69,5 @@ done
 "${mpi[@]}" "$dstmd" sweep --resume killed/sweep.toml >> killed.log 2>&1
 "$dstmd" status killed/sweep > status.txt || { echo "FAIL: not done:" >&2; cat status.txt >&2; exit 1; }
 
-status=0
-(cd reference/sweep && find . -type f ! -name sweep.json ! -name ensemble.json ! -name lock | sort) > ref.files
-(cd killed/sweep && find . -type f ! -name sweep.json ! -name ensemble.json ! -name lock | sort) > killed.files
-if ! diff ref.files killed.files > /dev/null; then
-  echo "FAIL: the file lists differ:" >&2
-  diff ref.files killed.files >&2 || true
-  status=1
-fi
-while read -r f; do
-  cmp -s "reference/sweep/$f" "killed/sweep/$f" ||
-    { echo "FAIL: $f differs from the uninterrupted members'" >&2; status=1; }
-done < ref.files
-[ "$status" -eq 0 ] || exit 1
-echo "OK: $killed kill -9 cycles of mpirun -np 2 survived; $(wc -l < ref.files) files bitwise equal"
+compare_sweeps reference/sweep killed/sweep || exit 1
+echo "OK: $killed kill -9 cycles of mpirun -np 2 survived; $compared_files files bitwise equal"
