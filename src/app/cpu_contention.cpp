@@ -145,7 +145,8 @@ ThreadAdapter::ThreadAdapter(int requested, bool enabled, CpuProbe probe,
       current_(requested_),
       enabled_(enabled && requested_ > 1),
       probe_(std::move(probe)),
-      options_(options) {}
+      options_(options),
+      pieces_(options.piece, 8) {}
 
 ThreadAdapter::~ThreadAdapter() {
   // An embedding program's next run starts from the count it asked for.
@@ -171,16 +172,7 @@ std::optional<std::string> ThreadAdapter::poll() {
 
 std::int64_t ThreadAdapter::next_stop(std::int64_t step) {
   if (!enabled_) return std::numeric_limits<std::int64_t>::max();
-  const double t = probe_.now();
-  // The next piece: about `piece` seconds at the speed of the last, growing at most 4x.
-  if (piece_step_ && step > *piece_step_ && t > piece_wall_) {
-    const double rate = static_cast<double>(step - *piece_step_) / (t - piece_wall_);
-    const double want = std::min(rate * options_.piece, 4.0 * static_cast<double>(piece_steps_));
-    piece_steps_ = std::max<std::int64_t>(1, std::llround(want));
-  }
-  piece_step_ = step;
-  piece_wall_ = t;
-  return step + piece_steps_;
+  return pieces_.next_stop(step, probe_.now());
 }
 
 std::optional<std::string> ThreadAdapter::decide(const CpuSample& now) {

@@ -23,6 +23,7 @@
 #include <chrono>
 #include <cmath>
 #include <dstmd/app/checkpoint_pair.hpp>
+#include <dstmd/app/piece_timer.hpp>
 #include <dstmd/app/cpu_contention.hpp>
 #include <dstmd/app/sinks.hpp>
 #include <dstmd/app/sweep.hpp>
@@ -465,7 +466,9 @@ bool SweepRun::run_stage(std::size_t k, bool inside) {
   RunLoop loop(sim, stage);
   save_manifest();
   const double interval = 60.0 * p_.sweep->checkpoint_minutes;
-  std::int64_t piece = 8;
+  PieceTimer pieces(kPieceSeconds, 8);
+  const auto t_start = Clock::now();
+  const auto seconds = [&] { return std::chrono::duration<double>(Clock::now() - t_start).count(); };
   auto last_manifest = Clock::now();
   const auto account = [&] {
     const std::int64_t run = progress_->stage_steps_run();
@@ -478,13 +481,7 @@ bool SweepRun::run_stage(std::size_t k, bool inside) {
   try {
     if (!inside) loop.record_initial_state();
     while (sim.step_count() < plan.last) {
-      const auto t0 = Clock::now();
-      loop.run_to(std::min(plan.last, sim.step_count() + piece));
-      const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
-      // The next piece: about kPieceSeconds at the speed just measured.
-      const double rate = static_cast<double>(piece) / std::max(dt, 1e-6);
-      piece = std::clamp<std::int64_t>(static_cast<std::int64_t>(rate * kPieceSeconds), 1,
-                                       std::max<std::int64_t>(1, 4 * piece));
+      loop.run_to(std::min(plan.last, pieces.next_stop(sim.step_count(), seconds())));
       progress_->update(sim.step_count());
       if (const auto line = threads_.poll(); line && o_.log) {
         progress_->interrupt();

@@ -24,6 +24,8 @@
 #include <string>
 #include <vector>
 
+#include <dstmd/app/piece_timer.hpp>
+
 namespace dstmd {
 
 /// One reading of the counters the measurement subtracts.
@@ -113,10 +115,7 @@ class ThreadAdapter {
   ThreadAdapterOptions options_;
   std::optional<CpuSample> last_;
   std::optional<double> last_other_;
-  // next_stop(): the step and time of the last piece's start, and its length.
-  std::optional<std::int64_t> piece_step_;
-  double piece_wall_ = 0;
-  std::int64_t piece_steps_ = 8;
+  PieceTimer pieces_;  ///< next_stop()
 };
 
 }  // namespace dstmd
